@@ -1,0 +1,32 @@
+//! Core library of the delta-haptics project: the model of a 3-DOF Delta
+//! force-feedback manipulator (Andersson, 2005, USP dissertation) in a form that
+//! runs both in the 1 kHz control tick of a Cortex-M4F and on the host.
+//!
+//! Everything is generic over the scalar (`f32` on the MCU, `f64` on the host)
+//! through [`nalgebra::RealField`], uses fixed-size matrices and never
+//! allocates in functions marked "control tick". Offline design tools
+//! (workspace volume, isotropy index) need the `std` feature.
+//!
+//! Data flow: sensors → estimate ([`kinematics`], [`jacobian`]) → environment →
+//! control law → actuation.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod geometry;
+pub mod jacobian;
+pub mod kinematics;
+#[cfg(feature = "std")]
+pub mod workspace;
+
+pub use error::KinematicsError;
+pub use geometry::{Geometry, GeometryError, LEGS};
+
+pub use nalgebra;
+
+/// Converts an `f64` literal to the scalar type `T` (exact for `f64`,
+/// rounded to nearest for `f32`).
+#[inline]
+pub fn real<T: nalgebra::RealField + Copy>(value: f64) -> T {
+    nalgebra::convert(value)
+}
