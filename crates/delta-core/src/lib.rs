@@ -12,10 +12,14 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+pub mod dynamics;
+pub mod environment;
 pub mod error;
+pub mod filters;
 pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
+pub mod serial_chain;
 #[cfg(feature = "std")]
 pub mod workspace;
 

@@ -1,0 +1,139 @@
+//! Command-line interface (clap). The command names, flags and JSON keys are a
+//! public interface documented in the README: keep them stable.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Simulator and analysis tools of the delta-haptics Delta manipulator.
+#[derive(Debug, Parser)]
+#[command(name = "host-sim", version, about)]
+pub struct Cli {
+    /// Print one JSON object instead of text.
+    #[arg(long, global = true)]
+    pub json: bool,
+    /// TOML file overriding parameters (`[geometry]` ...); unknown keys are an error.
+    #[arg(long, global = true, value_name = "FILE.toml")]
+    pub params: Option<PathBuf>,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inverse kinematics: actuated and passive angles for a platform position.
+    Ik(IkArgs),
+    /// Forward kinematics: platform position for actuated angles.
+    Fk(ThetaArgs),
+    /// Jacobian, singularity measures and local isotropy at actuated angles.
+    Jacobian(ThetaArgs),
+    /// Workspace volume and global isotropy index by the grid method (3.8, 3.9).
+    Workspace(WorkspaceArgs),
+}
+
+/// Three comma-separated finite numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triple(pub [f64; 3]);
+
+/// Parses `A,B,C` into three finite numbers.
+pub fn parse_triple(s: &str) -> Result<Triple, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "expected three comma-separated numbers, got {}",
+            parts.len()
+        ));
+    }
+    let mut out = [0.0; 3];
+    for (slot, p) in out.iter_mut().zip(&parts) {
+        let v: f64 = p.parse().map_err(|_| format!("'{p}' is not a number"))?;
+        if !v.is_finite() {
+            return Err(format!("'{p}' is not a finite number"));
+        }
+        *slot = v;
+    }
+    Ok(Triple(out))
+}
+
+/// Parses `LO,HI` (rad).
+pub fn parse_pair(s: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Result<Vec<f64>, _> = parts.iter().map(|p| p.parse::<f64>()).collect();
+    match nums {
+        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) && v[0] < v[1] => Ok((v[0], v[1])),
+        _ => Err("expected LO,HI with two finite numbers, LO < HI".into()),
+    }
+}
+
+/// `ik` arguments.
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    /// Platform position X,Y,Z in metres.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_triple, allow_hyphen_values = true)]
+    pub xyz: Triple,
+}
+
+/// Arguments naming the three actuated angles.
+#[derive(Debug, Args)]
+pub struct ThetaArgs {
+    /// Actuated angles θ11,θ21,θ31 in radians.
+    #[arg(long, value_name = "T1,T2,T3", value_parser = parse_triple, allow_hyphen_values = true)]
+    pub theta: Triple,
+}
+
+/// Grid estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorArg {
+    /// Cell-centred grid, all three legs tested (correct estimator).
+    Midpoint,
+    /// Port of the dissertation's MATLAB routines (leg 1 only, biased grid).
+    Matlab,
+}
+
+/// `workspace` arguments.
+#[derive(Debug, Args)]
+pub struct WorkspaceArgs {
+    /// Grid points per axis.
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub grid: u32,
+    /// Count only Z > 0 (the device's usable half-space).
+    #[arg(long)]
+    pub z_positive: bool,
+    /// Estimator.
+    #[arg(long, value_enum, default_value_t = EstimatorArg::Midpoint)]
+    pub estimator: EstimatorArg,
+    /// Limits LO,HI (rad) of the passive angles θ_i2 for the restricted volume.
+    #[arg(long, value_name = "LO,HI", value_parser = parse_pair, allow_hyphen_values = true)]
+    pub theta2_limits: Option<(f64, f64)>,
+    /// Limits LO,HI (rad) of the passive angles θ_i3 for the restricted volume.
+    #[arg(long, value_name = "LO,HI", value_parser = parse_pair, allow_hyphen_values = true)]
+    pub theta3_limits: Option<(f64, f64)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triples() {
+        assert_eq!(parse_triple("0, 0,0.07"), Ok(Triple([0.0, 0.0, 0.07])));
+        assert!(parse_triple("1,2").is_err());
+        assert!(parse_triple("1,2,x").unwrap_err().contains("'x'"));
+        assert!(parse_triple("1,2,NaN").is_err());
+        assert!(parse_triple("1,2,inf").is_err());
+    }
+
+    #[test]
+    fn pairs() {
+        assert_eq!(parse_pair("-0.5,0.5"), Ok((-0.5, 0.5)));
+        assert!(parse_pair("0.5,-0.5").is_err());
+    }
+
+    #[test]
+    fn cli_is_well_formed() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}
