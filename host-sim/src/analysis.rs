@@ -189,6 +189,11 @@ pub fn workspace(p: &Params, a: &WorkspaceArgs, show_progress: bool) -> Result<R
         "workspace volume       {:.6e} m^3   (dissertation: 4.475e-3 m^3)",
         r.volume_m3
     );
+    let _ = writeln!(
+        text,
+        "  in working mode      {:.6e} m^3   (det Jx > 0, reachable by the device)",
+        r.working_mode_volume_m3
+    );
     if passive_limits.is_some() {
         let _ = writeln!(text, "restricted volume      {:.6e} m^3", r.restricted_volume_m3);
     }
@@ -206,6 +211,7 @@ pub fn workspace(p: &Params, a: &WorkspaceArgs, show_progress: bool) -> Result<R
     Ok(Report {
         json: json!({
             "volume_m3": r.volume_m3, "restricted_volume_m3": r.restricted_volume_m3,
+            "working_mode_volume_m3": r.working_mode_volume_m3,
             "isotropy_index": r.isotropy_index_m3, "mean_isotropy": r.mean_isotropy,
             "dexterity_index": r.dexterity_index_m3, "grid": a.grid, "z_positive": a.z_positive,
             "estimator": format!("{:?}", a.estimator).to_lowercase(),

@@ -1,1 +1,113 @@
-fn main() {}
+//! Project automation. `cargo xtask test` is the single test entry point used
+//! locally and by CI (`.ci/run`): on a machine with only Rust installed it adds
+//! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy), then runs
+//! formatting, lints, the workspace tests and the no_std cross build.
+
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+const THUMB: &str = "thumbv7em-none-eabihf";
+
+fn say(msg: &str) {
+    println!("\n==> xtask: {msg}");
+}
+
+fn run(program: &str, args: &[&str]) -> Result<(), String> {
+    println!("    $ {program} {}", args.join(" "));
+    let start = Instant::now();
+    let status = Command::new(program)
+        .args(args)
+        .status()
+        .map_err(|e| format!("cannot start {program}: {e}"))?;
+    println!("    ({:.1} s)", start.elapsed().as_secs_f64());
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("`{program} {}` failed ({status})", args.join(" ")))
+    }
+}
+
+fn output(program: &str, args: &[&str]) -> Option<String> {
+    let out = Command::new(program).args(args).output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+/// Installs the cross target and components when rustup is there and they are missing.
+fn ensure_toolchain() -> Result<(), String> {
+    let Some(installed) = output("rustup", &["target", "list", "--installed"]) else {
+        say("rustup not found; assuming the toolchain already has the thumbv7em-none-eabihf target");
+        return Ok(());
+    };
+    if installed.lines().any(|l| l.trim() == THUMB) {
+        say(&format!("target {THUMB} is installed"));
+    } else {
+        say(&format!(
+            "installing the Rust target {THUMB} with rustup (needed for the no_std build)"
+        ));
+        run("rustup", &["target", "add", THUMB])?;
+    }
+    let components = output("rustup", &["component", "list", "--installed"]).unwrap_or_default();
+    for comp in ["rustfmt", "clippy"] {
+        if !components.lines().any(|l| l.starts_with(comp)) {
+            say(&format!("installing the rustup component {comp}"));
+            run("rustup", &["component", "add", comp])?;
+        }
+    }
+    Ok(())
+}
+
+fn test() -> Result<(), String> {
+    let cargo = cargo();
+    let start = Instant::now();
+    ensure_toolchain()?;
+    say("checking formatting (cargo fmt --check)");
+    run(&cargo, &["fmt", "--all", "--", "--check"])?;
+    say("lints (cargo clippy --all-targets -- -D warnings)");
+    run(
+        &cargo,
+        &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+    )?;
+    say("workspace tests (cargo test)");
+    run(&cargo, &["test", "--workspace"])?;
+    say(&format!("no_std build of delta-core for {THUMB}"));
+    run(
+        &cargo,
+        &[
+            "build",
+            "-p",
+            "delta-core",
+            "--no-default-features",
+            "--target",
+            THUMB,
+        ],
+    )?;
+    say(&format!(
+        "all checks passed in {:.0} s",
+        start.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("test") => test(),
+        _ => {
+            eprintln!("usage: cargo xtask test    # fmt, clippy, tests, no_std cross build (what CI runs)");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("\nxtask: FAILED: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

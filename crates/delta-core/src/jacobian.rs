@@ -55,6 +55,12 @@ pub fn jacobian<T: RealField + Copy>(
     Ok(-(inv * jq))
 }
 
+/// True when (x, θ) is in the device's working assembly mode, det J_x > 0
+/// (see [`crate::kinematics::forward_kinematics_roots`]). Control tick.
+pub fn in_working_mode<T: RealField + Copy>(g: &Geometry<T>, x: &Vector3<T>, theta: &Vector3<T>) -> bool {
+    jacobian_x(g, x, theta).determinant() > T::zero()
+}
+
 /// Singularity and isotropy measures at one configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Conditioning<T> {

@@ -233,10 +233,12 @@ pub fn rod_midpoint<T: RealField + Copy>(g: &Geometry<T>, leg: usize, q_leg: &Ve
 /// (3.5.18)-(3.5.23), and (3.5.1) becomes the quadratic (3.5.24) in Z.
 ///
 /// The two roots are mirror images through the plane of the three sphere
-/// centres. The physical root is the one with the larger Z: the platform on
-/// the far side of the elbows from the base, which is the assembly mode of the
-/// device (rods pointing away from the base; the mirror has the platform
-/// folded back between the elbows and the base). Control tick.
+/// centres c_i. The physical root is the device's assembly mode: the side of
+/// that plane along n = (c_2 − c_1) × (c_3 − c_1), i.e. det J_x > 0 (det J_x =
+/// 8 (x − c_1)·n). At home this is the root with the larger Z, the platform
+/// beyond the elbows with the rods pointing away from the base. The mechanism
+/// cannot move to the other mode without crossing det J_x = 0 (a parallel
+/// singularity, platform in the plane of the centres). Control tick.
 pub fn forward_kinematics_roots<T: RealField + Copy>(
     g: &Geometry<T>,
     theta: &Vector3<T>,
@@ -291,9 +293,16 @@ pub fn forward_kinematics_roots<T: RealField + Copy>(
     };
     let z1 = q / qa;
     let z2 = if q != T::zero() { qc / q } else { z1 };
-    let (zp, zm) = if z1 >= z2 { (z1, z2) } else { (z2, z1) };
     let sol = |z: T| Vector3::new(c11 * z + c12, c21 * z + c22, z);
-    let roots = [refine_fk(g, &c, sol(zp)), refine_fk(g, &c, sol(zm))];
+    let (r1, r2) = (refine_fk(g, &c, sol(z1)), refine_fk(g, &c, sol(z2)));
+    // Working assembly mode: the side of the centres' plane along
+    // n = (c2 − c1) × (c3 − c1), where det J_x = 8 (x − c1)·n > 0.
+    let n = (c[1] - c[0]).cross(&(c[2] - c[0]));
+    let roots = if (r1 - c[0]).dot(&n) >= (r2 - c[0]).dot(&n) {
+        [r1, r2]
+    } else {
+        [r2, r1]
+    };
     if roots.iter().all(|r| r.iter().all(|v| v.is_finite())) {
         Ok(roots)
     } else {

@@ -16,7 +16,7 @@
 use nalgebra::Vector3;
 
 use crate::geometry::{Geometry, LEGS};
-use crate::jacobian::conditioning;
+use crate::jacobian::{conditioning, in_working_mode};
 use crate::kinematics::{ik_leg_roots, inverse_kinematics, passive_angles};
 
 /// Which grid estimator to use.
@@ -74,6 +74,10 @@ pub struct WorkspaceReport {
     /// Volume that also respects the passive-joint limits, m³ (equals
     /// `volume_m3` when no limits are given).
     pub restricted_volume_m3: f64,
+    /// Part of `volume_m3` in the device's working assembly mode (det J_x > 0,
+    /// see [`crate::jacobian::in_working_mode`]), m³. The grid method of 3.8
+    /// counts every point with a real IK; a real device reaches only this part.
+    pub working_mode_volume_m3: f64,
     /// Global isotropy index η = ∫_W min|λ|/max|λ| dW (3.9.2), m³.
     pub isotropy_index_m3: f64,
     /// η / W: the mean local isotropy over the workspace, dimensionless.
@@ -148,6 +152,7 @@ pub fn sweep_with_progress(
     let dv = dx * dx * dz;
     let mut inside = 0usize;
     let mut inside_restricted = 0usize;
+    let mut inside_working = 0usize;
     let mut iso = 0.0;
     let mut dex = 0.0;
     for (ix, &x) in xs.iter().enumerate() {
@@ -161,6 +166,9 @@ pub fn sweep_with_progress(
                 // Passive angles and isotropy need all three legs (the MATLAB
                 // port's isotropy is computed separately, see below).
                 let theta = inverse_kinematics(g, &p).ok();
+                if theta.is_some_and(|t| in_working_mode(g, &p, &t)) {
+                    inside_working += 1;
+                }
                 let restricted_ok = match (&opts.passive_limits, theta) {
                     (None, _) => true,
                     (Some(lim), Some(t)) => passive_angles(g, &p, &t)
@@ -195,6 +203,7 @@ pub fn sweep_with_progress(
     WorkspaceReport {
         volume_m3,
         restricted_volume_m3: inside_restricted as f64 * dv,
+        working_mode_volume_m3: inside_working as f64 * dv,
         isotropy_index_m3: iso,
         mean_isotropy: if volume_m3 > 0.0 { iso / volume_m3 } else { 0.0 },
         dexterity_index_m3: dex,
