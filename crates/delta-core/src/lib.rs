@@ -19,6 +19,8 @@ pub mod filters;
 pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
+pub mod motor;
+pub mod sensor;
 pub mod serial_chain;
 #[cfg(feature = "std")]
 pub mod workspace;
