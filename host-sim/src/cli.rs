@@ -31,6 +31,54 @@ pub enum Command {
     Jacobian(ThetaArgs),
     /// Workspace volume and global isotropy index by the grid method (3.8, 3.9).
     Workspace(WorkspaceArgs),
+    /// Mechanism dynamics of section 4.3 (no motor electrics, as Appendix B).
+    #[command(subcommand)]
+    Dynamics(DynamicsCommand),
+}
+
+/// `dynamics` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DynamicsCommand {
+    /// Forward dynamics: joint accelerations θ̈ = M⁻¹(Γ + JᵀF − C − G).
+    Fd(FdArgs),
+    /// Inverse dynamics: actuator torques for a motion (section 4.2).
+    Id(IdArgs),
+    /// Gravity torques G(θ): the actuator torques that hold the platform still.
+    Gravity(ThetaArgs),
+}
+
+/// `dynamics fd` arguments.
+#[derive(Debug, Args)]
+pub struct FdArgs {
+    /// Actuated angles θ11,θ21,θ31, rad.
+    #[arg(long, value_name = "T1,T2,T3", value_parser = parse_triple, allow_hyphen_values = true)]
+    pub theta: Triple,
+    /// Joint rates, rad/s.
+    #[arg(long, value_name = "W1,W2,W3", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub omega: Triple,
+    /// Actuator torques, N·m.
+    #[arg(long, value_name = "T1,T2,T3", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub tau: Triple,
+    /// External force on the platform, N.
+    #[arg(long, value_name = "FX,FY,FZ", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub fext: Triple,
+}
+
+/// `dynamics id` arguments.
+#[derive(Debug, Args)]
+pub struct IdArgs {
+    /// Actuated angles θ11,θ21,θ31, rad.
+    #[arg(long, value_name = "T1,T2,T3", value_parser = parse_triple, allow_hyphen_values = true)]
+    pub theta: Triple,
+    /// Joint rates, rad/s.
+    #[arg(long, value_name = "W1,W2,W3", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub omega: Triple,
+    /// Joint accelerations, rad/s².
+    #[arg(long, value_name = "A1,A2,A3", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub alpha: Triple,
+    /// External force on the platform, N.
+    #[arg(long, value_name = "FX,FY,FZ", value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub fext: Triple,
 }
 
 /// Three comma-separated finite numbers.

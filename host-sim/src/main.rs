@@ -7,6 +7,7 @@
 
 mod analysis;
 mod cli;
+mod dynamics_cmd;
 mod params;
 
 use std::process::ExitCode;
@@ -31,6 +32,7 @@ fn run(cli: &Cli) -> Result<Report, String> {
         Command::Fk(a) => analysis::fk(&params, a),
         Command::Jacobian(a) => analysis::jacobian(&params, a),
         Command::Workspace(a) => analysis::workspace(&params, a, !cli.json),
+        Command::Dynamics(d) => dynamics_cmd::run(&params, d),
     }
 }
 

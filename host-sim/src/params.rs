@@ -4,8 +4,25 @@
 
 use std::path::Path;
 
+use delta_core::dynamics::{DeltaModel, Inertia, GRAVITY_M_S2};
 use delta_core::Geometry;
 use serde::Deserialize;
+
+/// `[world]`: the environment the device sits in.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct World {
+    /// Gravitational acceleration along −Z, m/s² (the dissertation uses 9.8).
+    pub gravity_m_s2: f64,
+}
+
+impl Default for World {
+    fn default() -> Self {
+        Self {
+            gravity_m_s2: GRAVITY_M_S2,
+        }
+    }
+}
 
 /// Everything a `--params` file may override.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -14,6 +31,13 @@ pub struct Params {
     /// `[geometry]`: base_side_m, platform_side_m, lower_arm_m, rod_m, rod_spacing_m.
     #[serde(default)]
     pub geometry: Geometry<f64>,
+    /// `[inertia]`: masses, centres of mass and inertias (Table 3), plus
+    /// platform_mass_kg and actuator_inertia_kgm2.
+    #[serde(default)]
+    pub inertia: Inertia<f64>,
+    /// `[world]`: gravity_m_s2.
+    #[serde(default)]
+    pub world: World,
 }
 
 impl Params {
@@ -31,7 +55,17 @@ impl Params {
             }
         })?;
         p.geometry.validate().map_err(|e| e.to_string())?;
+        p.model().validate().map_err(|e| e.to_string())?;
         Ok(p)
+    }
+
+    /// The mechanism's dynamic model (section 4) from these parameters.
+    pub fn model(&self) -> DeltaModel<f64> {
+        DeltaModel {
+            geometry: self.geometry,
+            inertia: self.inertia,
+            gravity_m_s2: self.world.gravity_m_s2,
+        }
     }
 
     /// Loads `path`, or the defaults when `path` is `None`.
@@ -70,6 +104,22 @@ mod tests {
         assert!(e.contains("rod_length"), "{e}");
         let e = Params::from_toml("[geometri]\n").unwrap_err();
         assert!(e.contains("geometri"), "{e}");
+    }
+
+    #[test]
+    fn inertia_and_world_keys() {
+        let p = Params::from_toml(
+            "[inertia]\nplatform_mass_kg = 0.1\nactuator_inertia_kgm2 = 0.0\n[world]\ngravity_m_s2 = 9.81\n",
+        )
+        .unwrap();
+        assert_eq!(p.model().inertia.platform_mass_kg, 0.1);
+        assert_eq!(p.model().gravity_m_s2, 9.81);
+        assert!(Params::from_toml("[inertia]\nplatform_mass = 0.1\n")
+            .unwrap_err()
+            .contains("platform_mass"));
+        assert!(Params::from_toml("[inertia]\nplatform_mass_kg = -0.1\n")
+            .unwrap_err()
+            .contains("platform_mass_kg"));
     }
 
     #[test]

@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
 pub mod motor;
+pub mod plant;
 pub mod sensor;
 pub mod serial_chain;
 #[cfg(feature = "std")]

@@ -24,13 +24,16 @@ pub struct SensorParams<T> {
     /// handle). The force-loop plants of 7.3 are derived with m_s held fixed,
     /// so they do not constrain it.
     pub mass_kg: T,
-    /// k_s: stiffness per axis, N/m. Chosen so that the force-loop plant of
-    /// our linearised model at X = Y = 0, Z = 0.091 m has the printed natural
-    /// frequency of (7.3.1), ω² = 9.994e4 s⁻² (see `sensor_from_plant` in
-    /// the dynamics tests and the closing note).
+    /// k_s: stiffness per axis, N/m. The force-loop plants (7.3.1)-(7.3.3)
+    /// (sensor mass held) are α k_s/Λ / (s² + (B + c_s)/Λ s + k_s/Λ) with Λ
+    /// the task-space mass J⁻ᵀ M J⁻¹ and B = β J⁻ᵀ J⁻¹ at X = Y = 0,
+    /// Z = 0.091 m. With our mechanism model Λ_x = 0.3970 kg, Λ_z = 0.3251 kg,
+    /// the printed ω² = 9.994e4 (X) and 1.238e5 (Z) give k_s = 39 676 and
+    /// 40 246 N/m: one value, 4.0e4 N/m, fits both within 1 %
+    /// (tests/plant.rs).
     pub stiffness_n_m: T,
-    /// c_s: damping per axis, N·s/m, chosen with k_s from the damping term
-    /// 73.34 s of (7.3.1).
+    /// c_s: damping per axis, N·s/m. The printed damping terms 73.34 s (X)
+    /// and 92.06 s (Z) give c_s = 28.05 and 28.44 N·s/m the same way; 28.2.
     pub damping_n_s_m: T,
     /// ADC resolution of the measured force, N (quantisation step of the
     /// strain-gauge amplifier + 12-bit ADC over about ±20 N: 0.01 N).
@@ -52,9 +55,9 @@ impl<T: RealField + Copy> Default for SensorParams<T> {
 }
 
 /// Default k_s, N/m (see [`SensorParams::stiffness_n_m`]).
-pub const DEFAULT_STIFFNESS_N_M: f64 = 1.0e4;
+pub const DEFAULT_STIFFNESS_N_M: f64 = 4.0e4;
 /// Default c_s, N·s/m (see [`SensorParams::damping_n_s_m`]).
-pub const DEFAULT_DAMPING_N_S_M: f64 = 5.0;
+pub const DEFAULT_DAMPING_N_S_M: f64 = 28.2;
 
 impl<T: RealField + Copy> SensorParams<T> {
     /// F_s = −k_s (q_s − x) − c_s (q̇_s − ẋ): force on the sensor mass, N
