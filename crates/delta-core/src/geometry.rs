@@ -177,17 +177,15 @@ mod tests {
 
     #[test]
     fn bad_lengths_are_rejected_with_the_field_named() {
-        let mut g = Geometry::<f64>::default();
-        g.rod_m = -1.0;
-        assert_eq!(g.validate(), Err(GeometryError::NotPositive("rod_m")));
-        g.rod_m = f64::NAN;
-        assert_eq!(g.validate(), Err(GeometryError::NotPositive("rod_m")));
-        let mut g = Geometry::<f64>::default();
-        g.rod_spacing_m = 0.08;
-        assert_eq!(g.validate(), Err(GeometryError::RodSpacingTooWide));
-        let mut g = Geometry::<f64>::default();
-        g.base_side_m = 2.0;
-        assert_eq!(g.validate(), Err(GeometryError::LegCannotClose));
+        let with = |f: fn(&mut Geometry<f64>)| {
+            let mut g = Geometry::<f64>::default();
+            f(&mut g);
+            g.validate()
+        };
+        assert_eq!(with(|g| g.rod_m = -1.0), Err(GeometryError::NotPositive("rod_m")));
+        assert_eq!(with(|g| g.rod_m = f64::NAN), Err(GeometryError::NotPositive("rod_m")));
+        assert_eq!(with(|g| g.rod_spacing_m = 0.08), Err(GeometryError::RodSpacingTooWide));
+        assert_eq!(with(|g| g.base_side_m = 2.0), Err(GeometryError::LegCannotClose));
     }
 
     #[test]
