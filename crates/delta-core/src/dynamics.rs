@@ -1,0 +1,770 @@
+//! Rigid-body dynamics of the Delta (dissertation chapter 4 and Appendix A).
+//!
+//! # Model
+//!
+//! The mechanism is cut into four open sub-chains (section 4.1, Figure 31):
+//! three legs with coordinates q_i = (θ_i1, θ_i2, θ_i3) and the platform, a
+//! point mass that only translates, with coordinates x = (X, Y, Z). Each leg is
+//!
+//! * the lower link (mass m_1, inertia I_1x about its centre of mass, axis
+//!   parallel to the actuated axis) rotating about the actuated axis, plus the
+//!   rotor inertia J_a reflected onto the joint;
+//! * the two parallel rods. Their offsets ±e/2 lie along the actuated axis,
+//!   whose direction is fixed, so both rods have the same centre-of-mass
+//!   velocity and the same angular velocity: they act as one equivalent rod of
+//!   mass 2m_2 and inertia 2I_2 (ERRATA). The rod orientation is
+//!   R_z(α_i) R_x(θ_i1 + θ_i2) R_y(θ_i3), with the rod along its local z axis;
+//!   the spin about the rod axis that this parametrisation implies carries the
+//!   (negligible) I_2z, as in Appendix A.
+//!
+//! With φ = θ_i1 + θ_i2, the rod centre of mass at distance d = `rod_com_m` from
+//! the elbow, m_r = 2m_2, I_r = 2I_2 and the lower-link centre of mass at
+//! d_1 = `lower_link_com_m` from the actuated axis, the kinetic energy of a leg is
+//!
+//! T_i = ½ I_0 θ̇_1² + ½ m_r a_1² θ̇_1² + ½ A φ̇² + ½ (m_r d² + I_ry) θ̇_3²
+//!       + θ̇_1 (B φ̇ − D θ̇_3),
+//!
+//! I_0 = I_1x + m_1 d_1² + J_a, A = (m_r d² + I_rx) cos²θ_3 + I_rz sin²θ_3,
+//! B = m_r a_1 d cos θ_2 cos θ_3, D = m_r a_1 d sin θ_2 sin θ_3, and its potential
+//! energy, with gravity g along −Z, is
+//! U_i = g [(m_1 d_1 + m_r a_1) cos θ_1 + m_r d cos φ cos θ_3].
+//! Lagrange's equations give (4.1.14), M_i q̈_i + C_i + G_i = τ_i, with
+//! [`DeltaModel::leg_mass_matrix`], [`DeltaModel::leg_velocity_terms`] and
+//! [`DeltaModel::leg_gravity`]. They agree with Appendix A once its typos are
+//! fixed (ERRATA: the spurious I_2z in M_i(2,2), the sign of G_i, …).
+//!
+//! # Two routes to the 3×3 model
+//!
+//! * [`DeltaModel::inverse_dynamics`] follows section 4.2 literally: the
+//!   passive rows of the three leg equations and the platform's Newton equation
+//!   form the 9×9 system (4.2.11)-(4.2.14) in the interaction forces F_iP; the
+//!   actuated rows then give the torques (4.2.15)-(4.2.17).
+//! * [`DeltaModel::mass_matrix`], [`DeltaModel::bias_forces`] and
+//!   [`DeltaModel::gravity_torques`] project the same leg and platform
+//!   equations by virtual work, Φ_i = ∂q_i/∂θ = J_i⁻¹ J:
+//!   M = Σ Φ_iᵀ M_i Φ_i + m_p JᵀJ, C = Σ Φ_iᵀ(M_i q̈_i⁰ + C_i) + m_p Jᵀ ẍ⁰ (with
+//!   θ̈ = 0), G = Σ Φ_iᵀ G_i + m_p g Jᵀ e_z. This is what the unit-acceleration
+//!   calls of section 4.3 compute, without the three extra solves.
+//!   The tests check that both routes agree.
+//!
+//! Every function that takes joint angles runs the forward kinematics itself;
+//! all of them are allocation-free and usable in the control tick.
+//!
+//! # Example
+//!
+//! Appendix B, case 1 (the mechanism released at rest at X = Y = 0,
+//! Z = 0.07 m; Appendix B was computed with g = 10 m/s², see [`Inertia`]):
+//!
+//! ```
+//! use delta_core::dynamics::DeltaModel;
+//! use delta_core::nalgebra::Vector3;
+//!
+//! let model = DeltaModel::<f64> { gravity_m_s2: 10.0, ..DeltaModel::default() };
+//! let theta = Vector3::new(1.1992, 1.1992, 1.1992);
+//! let zero = Vector3::zeros();
+//! let acc = model.forward_dynamics(&theta, &zero, &zero, &zero).unwrap();
+//! assert!((acc[0] / 88.203 - 1.0).abs() < 3e-4); // published: 88.203 rad/s²
+//! // and back: the inverse dynamics of that acceleration needs no torque
+//! let tau = model.inverse_dynamics(&theta, &zero, &acc, &zero).unwrap();
+//! assert!(tau.norm() < 1e-12);
+//! ```
+
+use core::fmt;
+
+use nalgebra::{Matrix3, RealField, SMatrix, SVector, Vector3};
+
+use crate::error::KinematicsError;
+use crate::geometry::{Geometry, GeometryError, LEGS};
+use crate::jacobian::{jacobian, leg_jacobian, leg_rates, platform_acceleration};
+use crate::kinematics::{forward_kinematics, passive_angles};
+use crate::real;
+
+/// Why a dynamics computation could not produce a finite answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DynamicsError {
+    /// The kinematics failed (unreachable, singular, non-finite input, …).
+    Kinematics(KinematicsError),
+    /// A mass, length or inertia parameter is negative, NaN or infinite (or
+    /// the gravity is not finite); the field is named.
+    InvalidParameter(&'static str),
+    /// The 3×3 mass matrix (or the 9×9 interaction-force system) is not
+    /// invertible: a model without mass, or a singular configuration.
+    SingularMassMatrix,
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Kinematics(e) => e.fmt(f),
+            Self::InvalidParameter(field) => {
+                write!(f, "dynamics: {field} must be finite and not negative")
+            }
+            Self::SingularMassMatrix => write!(f, "dynamics: mass matrix is not invertible"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for DynamicsError {}
+
+impl From<KinematicsError> for DynamicsError {
+    fn from(e: KinematicsError) -> Self {
+        Self::Kinematics(e)
+    }
+}
+
+impl From<GeometryError> for DynamicsError {
+    fn from(e: GeometryError) -> Self {
+        Self::Kinematics(KinematicsError::Geometry(e))
+    }
+}
+
+/// Masses and inertias of the Delta (Table 3, plus the two values Table 3
+/// omits, inferred from Appendix B).
+///
+/// Table 3 values are per part: `rod_mass_kg` and the `rod_inertia_*` are for
+/// ONE rod; each leg has two rods, which move together (see the module
+/// documentation), so the model uses 2·m_2 and 2·I_2 per leg, exactly as the
+/// printed Appendix A matrices do.
+///
+/// Frames for the inertias (Table 3): principal axes through the centre of
+/// mass, x parallel to the actuated axis; for the rods z is the rod axis.
+///
+/// # The two defaults that are not in Table 3 (inferred from Appendix B)
+///
+/// Appendix B publishes nine joint accelerations (three states × three
+/// joints) computed with "the masses and inertias of Table 3", which gives
+/// neither a platform mass nor any inertia on the actuated joints. Written in
+/// torque form, r = M(m_p, J_a) θ̈_published + C(m_p) + G(m_p) − Γ − JᵀF, the
+/// published numbers are linear in the platform mass m_p and in an inertia J_a
+/// added on each actuated joint, so (m_p, J_a) follow from a linear least-squares
+/// fit over the nine torques (test `appendix_b_inference` in `tests/dynamics.rs`
+/// redoes it), with every Table 3 value held fixed and this model's physics:
+///
+/// * with g = 9.8 m/s² the best fit (m_p = 0.0437 kg, J_a = 1.14·10⁻⁴ kg·m²)
+///   leaves errors of up to 0.32 %, and no third physical unknown (a scale
+///   on the rod mass or inertia, the COM positions, viscous friction, a scale
+///   on the velocity terms) brings them below 0.22 %;
+/// * letting g float as a third unknown gives g = 10.003 m/s² and residuals at
+///   the print precision (≤ 0.01 %): Appendix B was computed with g = 10 m/s²
+///   (the text only ever writes 9.8, in section 4.3). With g = 10 the fit is
+///   J_a = 1.269·10⁻⁴ kg·m² = 2 J_m n² (1.6·10⁻⁶ · 6.3² · 2 = 1.2701·10⁻⁴, Table
+///   3) within 0.1 %, and then m_p = 0.0402 kg; the nine accelerations are
+///   reproduced within 0.02 % (see the test `appendix_b`).
+///
+/// The same fits confirm the reading of Appendix A: m_2 and I_2 are per rod
+/// and enter twice per leg (freeing a scale on them returns 1.000 ± 0.001),
+/// C_11 and C_12 put the centres of mass at mid-link (freed, they come back
+/// as 0.03147 m and 0.04351 m), and the signs of the
+/// velocity terms are those derived here (not the printed C_i(2,1), C_i(3,1)).
+/// The factor 2 on J_m n² is not explained by the text; the likeliest story
+/// is that the rotor inertia was counted both in the mechanism model and in
+/// the actuator model. These are the documented defaults; when a motor model
+/// adds its own M_m = J_m n² (6.3.3), lower `actuator_inertia_kgm2` so the
+/// rotor is not counted twice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Inertia<T> {
+    /// m_1: mass of one lower (actuated) link, kg (Table 3: 0.0204).
+    pub lower_link_mass_kg: T,
+    /// m_2: mass of ONE of the two parallel rods of a leg, kg (Table 3: 0.0389).
+    pub rod_mass_kg: T,
+    /// Distance from the actuated axis to the centre of mass of the lower
+    /// link, m (Table 3: C_11 = 0.0315 = a_1/2; Appendix A writes it as
+    /// a_1 − C_11, the same point for this symmetric link).
+    pub lower_link_com_m: T,
+    /// Distance from the elbow (the rods' upper spherical joints) to the
+    /// centre of mass of a rod, along the rod, m (Table 3: C_12 = 0.0435 =
+    /// a_2/2; Appendix A writes a_2 − C_12, the same point).
+    pub rod_com_m: T,
+    /// I_1x: lower-link moment of inertia about its centre of mass, about the
+    /// axis parallel to the actuated axis, kg·m² (Table 3: 6.7666·10⁻⁶). The
+    /// only lower-link inertia that enters the dynamics.
+    pub lower_link_inertia_x_kgm2: T,
+    /// I_1y: lower-link moment of inertia about its y axis, kg·m² (Table 3:
+    /// 9.4729·10⁻⁶). Kept for completeness: the link only rotates about x.
+    pub lower_link_inertia_y_kgm2: T,
+    /// I_1z: lower-link moment of inertia about its long (z) axis, kg·m²
+    /// (Table 3: 2.7369·10⁻⁶). Kept for completeness: the link only rotates
+    /// about x.
+    pub lower_link_inertia_z_kgm2: T,
+    /// I_2x: moment of inertia of ONE rod about its centre of mass, about the
+    /// transverse axis that is parallel to the actuated axis when θ_i3 = 0,
+    /// kg·m² (Table 3: 3.1317·10⁻⁴).
+    pub rod_inertia_x_kgm2: T,
+    /// I_2y: moment of inertia of ONE rod about its centre of mass, about the
+    /// other transverse axis (rotation θ_i3), kg·m² (Table 3: 3.1317·10⁻⁴).
+    pub rod_inertia_y_kgm2: T,
+    /// I_2z: moment of inertia of ONE rod about its own axis, kg·m² (Table 3:
+    /// 5.8811·10⁻⁹).
+    pub rod_inertia_z_kgm2: T,
+    /// Mass of the moving platform (including whatever it carries: force
+    /// sensor, handle), treated as a point mass at the platform centre, kg.
+    /// Not in Table 3; default 0.0402 kg, inferred from Appendix B (see the
+    /// type documentation).
+    pub platform_mass_kg: T,
+    /// Rotational inertia added on each actuated joint, kg·m², e.g. the motor
+    /// rotor reflected through the reduction, J_m n² (Table 3: J_m = 1.6·10⁻⁶,
+    /// n = 6.3, J_m n² = 6.35·10⁻⁵). Default 1.27008·10⁻⁴ = 2 J_m n², the value
+    /// Appendix B implies (see the type documentation). Set it to zero for
+    /// the bare mechanism, or to what is not already in a separate motor model.
+    pub actuator_inertia_kgm2: T,
+}
+
+impl<T: RealField + Copy> Default for Inertia<T> {
+    /// Table 3, with the platform mass and actuator inertia inferred from
+    /// Appendix B (see the type documentation).
+    fn default() -> Self {
+        Self {
+            lower_link_mass_kg: real(0.0204),
+            rod_mass_kg: real(0.0389),
+            lower_link_com_m: real(0.0315),
+            rod_com_m: real(0.0435),
+            lower_link_inertia_x_kgm2: real(6.7666e-6),
+            lower_link_inertia_y_kgm2: real(9.4729e-6),
+            lower_link_inertia_z_kgm2: real(2.7369e-6),
+            rod_inertia_x_kgm2: real(3.1317e-4),
+            rod_inertia_y_kgm2: real(3.1317e-4),
+            rod_inertia_z_kgm2: real(5.8811e-9),
+            platform_mass_kg: real(PLATFORM_MASS_KG),
+            actuator_inertia_kgm2: real(ACTUATOR_INERTIA_KGM2),
+        }
+    }
+}
+
+/// Default platform mass, kg (inferred from Appendix B, see [`Inertia`]).
+pub const PLATFORM_MASS_KG: f64 = 0.0402;
+/// Default inertia on each actuated joint, kg·m²: 2 J_m n² = 2 · 1.6·10⁻⁶ · 6.3²
+/// (Table 3's J_m and n; the factor 2 is what Appendix B implies, see [`Inertia`]).
+pub const ACTUATOR_INERTIA_KGM2: f64 = 2.0 * 1.6e-6 * 6.3 * 6.3;
+/// Default gravitational acceleration, m/s² (the dissertation's 9.8; note that
+/// Appendix B's numbers imply 10, see [`Inertia`]).
+pub const GRAVITY_M_S2: f64 = 9.8;
+
+impl<T: RealField + Copy> Inertia<T> {
+    /// The dissertation's values (same as `Default`).
+    pub fn dissertation() -> Self {
+        Self::default()
+    }
+
+    /// Checks that every parameter is finite and not negative (zero is
+    /// allowed: a massless part). Offline or at parameter load.
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        let fields = [
+            ("lower_link_mass_kg", self.lower_link_mass_kg),
+            ("rod_mass_kg", self.rod_mass_kg),
+            ("lower_link_com_m", self.lower_link_com_m),
+            ("rod_com_m", self.rod_com_m),
+            ("lower_link_inertia_x_kgm2", self.lower_link_inertia_x_kgm2),
+            ("lower_link_inertia_y_kgm2", self.lower_link_inertia_y_kgm2),
+            ("lower_link_inertia_z_kgm2", self.lower_link_inertia_z_kgm2),
+            ("rod_inertia_x_kgm2", self.rod_inertia_x_kgm2),
+            ("rod_inertia_y_kgm2", self.rod_inertia_y_kgm2),
+            ("rod_inertia_z_kgm2", self.rod_inertia_z_kgm2),
+            ("platform_mass_kg", self.platform_mass_kg),
+            ("actuator_inertia_kgm2", self.actuator_inertia_kgm2),
+        ];
+        for (name, value) in fields {
+            if !(value.is_finite() && value >= T::zero()) {
+                return Err(DynamicsError::InvalidParameter(name));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Geometry, inertia and gravity: everything the dynamics needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(deserialize = "T: RealField + Copy + serde::Deserialize<'de>"))
+)]
+pub struct DeltaModel<T> {
+    /// Lengths of the mechanism.
+    pub geometry: Geometry<T>,
+    /// Masses and inertias.
+    pub inertia: Inertia<T>,
+    /// Gravitational acceleration, m/s², acting along −Z (towards the base
+    /// plane); default 9.8 as written in the dissertation (section 4.3).
+    /// Appendix B's accelerations were computed with 10 (see [`Inertia`]).
+    /// Zero switches gravity off.
+    pub gravity_m_s2: T,
+}
+
+impl<T: RealField + Copy> Default for DeltaModel<T> {
+    /// The dissertation's mechanism with g = 9.8 m/s².
+    fn default() -> Self {
+        Self {
+            geometry: Geometry::default(),
+            inertia: Inertia::default(),
+            gravity_m_s2: real(GRAVITY_M_S2),
+        }
+    }
+}
+
+/// Result of [`DeltaModel::inverse_dynamics_detailed`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InverseDynamics<T> {
+    /// Actuator torques (τ_11, τ_21, τ_31), N·m (4.2.15)-(4.2.17).
+    pub torque_nm: Vector3<T>,
+    /// Interaction forces F_iP exerted by leg i on the platform, base frame,
+    /// N (the unknowns (4.2.13)); the leg feels −F_iP.
+    pub interaction_force_n: [Vector3<T>; LEGS],
+}
+
+/// The terms of M θ̈ + C + G = Γ + Jᵀ F (4.3.1) at one state, from
+/// [`DeltaModel::equation_terms`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EquationTerms<T> {
+    /// M: 3×3 joint-space mass matrix, kg·m² (symmetric positive definite).
+    pub mass: Matrix3<T>,
+    /// C: velocity-product (Coriolis and centrifugal) torques, N·m.
+    pub bias_nm: Vector3<T>,
+    /// G: gravity torques, N·m (the torques that hold the mechanism still).
+    pub gravity_nm: Vector3<T>,
+    /// Jᵀ: maps a platform force, N, to joint torques, N·m.
+    pub force_map: Matrix3<T>,
+}
+
+/// Positions of one configuration: platform, leg coordinates and the maps
+/// between joint, leg and platform rates.
+#[derive(Clone, Copy)]
+struct Configuration<T: RealField + Copy> {
+    x: Vector3<T>,
+    /// J = ∂x/∂θ.
+    j: Matrix3<T>,
+    /// Leg coordinates (θ_i1, θ_i2, θ_i3).
+    q: [Vector3<T>; LEGS],
+    /// Φ_i = ∂q_i/∂θ = J_i⁻¹ J (first row is e_i exactly).
+    phi: [Matrix3<T>; LEGS],
+}
+
+fn check_finite<T: RealField + Copy>(v: &Vector3<T>) -> Result<(), DynamicsError> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(KinematicsError::NonFinite.into())
+    }
+}
+
+impl<T: RealField + Copy> DeltaModel<T> {
+    /// The dissertation's model (same as `Default`).
+    pub fn dissertation() -> Self {
+        Self::default()
+    }
+
+    /// Checks geometry, inertia and gravity. Offline or at parameter load.
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        self.geometry.validate()?;
+        self.inertia.validate()?;
+        if !self.gravity_m_s2.is_finite() {
+            return Err(DynamicsError::InvalidParameter("gravity_m_s2"));
+        }
+        Ok(())
+    }
+
+    // ---- leg sub-chain (4.1.14), Appendix A ----------------------------------
+
+    /// Per-leg constants: (I_0 + m_r a_1², m_r d² + I_rx, I_rz, m_r a_1 d, m_r d² + I_ry).
+    fn leg_constants(&self) -> (T, T, T, T, T) {
+        let p = &self.inertia;
+        let two = real::<T>(2.0);
+        let a1 = self.geometry.lower_arm_m;
+        let mr = two * p.rod_mass_kg;
+        let d = p.rod_com_m;
+        let d1 = p.lower_link_com_m;
+        let i0 = p.lower_link_inertia_x_kgm2 + p.lower_link_mass_kg * d1 * d1 + p.actuator_inertia_kgm2;
+        (
+            i0 + mr * a1 * a1,
+            mr * d * d + two * p.rod_inertia_x_kgm2,
+            two * p.rod_inertia_z_kgm2,
+            mr * a1 * d,
+            mr * d * d + two * p.rod_inertia_y_kgm2,
+        )
+    }
+
+    /// M_i(q_i): mass matrix of one leg sub-chain in its coordinates
+    /// (θ_i1, θ_i2, θ_i3), kg·m² (4.1.14), Appendix A (with the ERRATA fixed).
+    /// Includes the actuator inertia in M_i(1,1). The same for every leg.
+    /// Control tick.
+    pub fn leg_mass_matrix(&self, q_leg: &Vector3<T>) -> Matrix3<T> {
+        let (k0, ka, krz, kb, k33) = self.leg_constants();
+        let (s2, c2) = q_leg[1].sin_cos();
+        let (s3, c3) = q_leg[2].sin_cos();
+        let a = ka * c3 * c3 + krz * s3 * s3;
+        let b = kb * c2 * c3;
+        let d = kb * s2 * s3;
+        let two = real::<T>(2.0);
+        let z = T::zero();
+        Matrix3::new(k0 + a + two * b, a + b, -d, a + b, a, z, -d, z, k33)
+    }
+
+    /// ∂M_i/∂θ_i2 and ∂M_i/∂θ_i3 (M_i does not depend on θ_i1).
+    fn leg_mass_derivatives(&self, q_leg: &Vector3<T>) -> (Matrix3<T>, Matrix3<T>) {
+        let (_, ka, krz, kb, _) = self.leg_constants();
+        let (s2, c2) = q_leg[1].sin_cos();
+        let (s3, c3) = q_leg[2].sin_cos();
+        let two = real::<T>(2.0);
+        let z = T::zero();
+        let a3 = -two * (ka - krz) * s3 * c3;
+        let b2 = -kb * s2 * c3;
+        let b3 = -kb * c2 * s3;
+        let d2 = kb * c2 * s3;
+        let d3 = kb * s2 * c3;
+        let m2 = Matrix3::new(two * b2, b2, -d2, b2, z, z, -d2, z, z);
+        let m3 = Matrix3::new(a3 + two * b3, a3 + b3, -d3, a3 + b3, a3, z, -d3, z, z);
+        (m2, m3)
+    }
+
+    /// C_i(q_i, q̇_i): velocity-product terms of one leg, N·m (4.1.14),
+    /// C_i = Ṁ_i q̇_i − ½ ∂(q̇_iᵀ M_i q̇_i)/∂q_i. Control tick.
+    pub fn leg_velocity_terms(&self, q_leg: &Vector3<T>, q_leg_dot: &Vector3<T>) -> Vector3<T> {
+        let (m2, m3) = self.leg_mass_derivatives(q_leg);
+        let half = real::<T>(0.5);
+        let m_dot = m2 * q_leg_dot[1] + m3 * q_leg_dot[2];
+        let quad = Vector3::new(
+            T::zero(),
+            q_leg_dot.dot(&(m2 * q_leg_dot)),
+            q_leg_dot.dot(&(m3 * q_leg_dot)),
+        );
+        m_dot * q_leg_dot - quad * half
+    }
+
+    /// G_i(q_i) = ∂U_i/∂q_i: gravity terms of one leg, N·m (4.1.14), with
+    /// gravity along −Z: U_i = g [(m_1 d_1 + 2m_2 a_1) cos θ_i1 +
+    /// 2m_2 d cos(θ_i1 + θ_i2) cos θ_i3]. (Appendix A's sign holds for g = +9.8,
+    /// not for the −9.8 of section 4.3; see ERRATA.) Control tick.
+    pub fn leg_gravity(&self, q_leg: &Vector3<T>) -> Vector3<T> {
+        let (k1, kr) = self.leg_gravity_constants();
+        let s1 = q_leg[0].sin();
+        let (sp, cp) = (q_leg[0] + q_leg[1]).sin_cos();
+        let (s3, c3) = q_leg[2].sin_cos();
+        let g2 = -kr * sp * c3;
+        Vector3::new(-k1 * s1 + g2, g2, -kr * cp * s3)
+    }
+
+    /// (g (m_1 d_1 + m_r a_1), g m_r d).
+    fn leg_gravity_constants(&self) -> (T, T) {
+        let p = &self.inertia;
+        let g = self.gravity_m_s2;
+        let mr = real::<T>(2.0) * p.rod_mass_kg;
+        (
+            g * (p.lower_link_mass_kg * p.lower_link_com_m + mr * self.geometry.lower_arm_m),
+            g * mr * p.rod_com_m,
+        )
+    }
+
+    /// U_i: potential energy of one leg relative to the base plane, J.
+    fn leg_potential(&self, q_leg: &Vector3<T>) -> T {
+        let (k1, kr) = self.leg_gravity_constants();
+        k1 * q_leg[0].cos() + kr * (q_leg[0] + q_leg[1]).cos() * q_leg[2].cos()
+    }
+
+    // ---- configuration ----------------------------------------------------------
+
+    fn configuration_at(
+        &self,
+        x: &Vector3<T>,
+        theta: &Vector3<T>,
+    ) -> Result<Configuration<T>, DynamicsError> {
+        let g = &self.geometry;
+        let j = jacobian(g, x, theta)?;
+        let pa = passive_angles(g, x, theta)?;
+        let zero = Vector3::zeros();
+        let mut q = [zero; LEGS];
+        let mut phi = [Matrix3::zeros(); LEGS];
+        for leg in 0..LEGS {
+            q[leg] = Vector3::new(theta[leg], pa[leg].theta2_rad, pa[leg].theta3_rad);
+            let (jl, _) = leg_jacobian(g, leg, &q[leg], &zero);
+            let mut p = jl.lu().solve(&j).ok_or(KinematicsError::Singular)?;
+            if !p.iter().all(|v| v.is_finite()) {
+                return Err(KinematicsError::Singular.into());
+            }
+            // Row 1 is ∂θ_i1/∂θ = e_iᵀ; set it exactly.
+            for col in 0..LEGS {
+                p[(0, col)] = if col == leg { T::one() } else { T::zero() };
+            }
+            phi[leg] = p;
+        }
+        Ok(Configuration { x: *x, j, q, phi })
+    }
+
+    fn configuration(&self, theta: &Vector3<T>) -> Result<Configuration<T>, DynamicsError> {
+        check_finite(theta)?;
+        let x = forward_kinematics(&self.geometry, theta)?;
+        self.configuration_at(&x, theta)
+    }
+
+    fn mass_of(&self, cfg: &Configuration<T>) -> Matrix3<T> {
+        let mut m = cfg.j.transpose() * cfg.j * self.inertia.platform_mass_kg;
+        for leg in 0..LEGS {
+            let mi = self.leg_mass_matrix(&cfg.q[leg]);
+            m += cfg.phi[leg].transpose() * mi * cfg.phi[leg];
+        }
+        (m + m.transpose()) * real::<T>(0.5)
+    }
+
+    fn gravity_of(&self, cfg: &Configuration<T>) -> Vector3<T> {
+        let mp_g = self.inertia.platform_mass_kg * self.gravity_m_s2;
+        let mut g = cfg.j.transpose() * Vector3::new(T::zero(), T::zero(), mp_g);
+        for leg in 0..LEGS {
+            g += cfg.phi[leg].transpose() * self.leg_gravity(&cfg.q[leg]);
+        }
+        g
+    }
+
+    fn bias_of(&self, cfg: &Configuration<T>, theta_dot: &Vector3<T>) -> Result<Vector3<T>, DynamicsError> {
+        check_finite(theta_dot)?;
+        let g = &self.geometry;
+        let theta = Vector3::new(cfg.q[0][0], cfg.q[1][0], cfg.q[2][0]);
+        let (x_dot, x_ddot) = platform_acceleration(g, &cfg.x, &theta, theta_dot, &Vector3::zeros())?;
+        let mut c = cfg.j.transpose() * x_ddot * self.inertia.platform_mass_kg;
+        for leg in 0..LEGS {
+            let (q_dot, q_ddot) = leg_rates(g, leg, &cfg.q[leg], &x_dot, &x_ddot)?;
+            // θ̇_i1 and θ̈_i1 = 0 are inputs; leg_rates reproduces them to rounding.
+            let q_dot = Vector3::new(theta_dot[leg], q_dot[1], q_dot[2]);
+            let q_ddot = Vector3::new(T::zero(), q_ddot[1], q_ddot[2]);
+            let mi = self.leg_mass_matrix(&cfg.q[leg]);
+            let ci = self.leg_velocity_terms(&cfg.q[leg], &q_dot);
+            c += cfg.phi[leg].transpose() * (mi * q_ddot + ci);
+        }
+        Ok(c)
+    }
+
+    // ---- public 3×3 model (section 4.3) ----------------------------------------
+
+    /// M(θ): 3×3 joint-space mass matrix, kg·m² (4.3.1), the torques of the
+    /// inverse dynamics for unit joint accelerations with θ̇ = 0, g = 0, F = 0
+    /// (section 4.3), computed by projection (see the module documentation).
+    /// Includes `actuator_inertia_kgm2` on the diagonal. Control tick.
+    pub fn mass_matrix(&self, theta: &Vector3<T>) -> Result<Matrix3<T>, DynamicsError> {
+        Ok(self.mass_of(&self.configuration(theta)?))
+    }
+
+    /// C(θ, θ̇): velocity-product torques, N·m (4.3.1): the inverse dynamics
+    /// with θ̈ = 0, g = 0, F = 0 (section 4.3). No gravity. Control tick.
+    pub fn bias_forces(
+        &self,
+        theta: &Vector3<T>,
+        theta_dot: &Vector3<T>,
+    ) -> Result<Vector3<T>, DynamicsError> {
+        let cfg = self.configuration(theta)?;
+        self.bias_of(&cfg, theta_dot)
+    }
+
+    /// G(θ): gravity torques, N·m (4.3.1): the torques that hold the
+    /// mechanism at rest, ∂U/∂θ. Runs the forward kinematics; when the
+    /// platform position is already known use [`DeltaModel::gravity_torques_at`].
+    /// Control tick.
+    pub fn gravity_torques(&self, theta: &Vector3<T>) -> Result<Vector3<T>, DynamicsError> {
+        check_finite(theta)?;
+        let x = forward_kinematics(&self.geometry, theta)?;
+        self.gravity_torques_at(&x, theta)
+    }
+
+    /// G at a known platform position `x`, m (consistent with `theta`, e.g.
+    /// from the state estimator), N·m: G = Jᵀ (m_p g e_z + Σ_i J_i⁻ᵀ G_i), i.e.
+    /// the leg gravity terms are carried to the platform as equivalent forces
+    /// and mapped back through Jᵀ. Control tick (one J, three 3×3 solves).
+    pub fn gravity_torques_at(
+        &self,
+        x: &Vector3<T>,
+        theta: &Vector3<T>,
+    ) -> Result<Vector3<T>, DynamicsError> {
+        check_finite(x)?;
+        check_finite(theta)?;
+        let g = &self.geometry;
+        let j = jacobian(g, x, theta)?;
+        let pa = passive_angles(g, x, theta)?;
+        let zero = Vector3::zeros();
+        let mut f = Vector3::new(
+            T::zero(),
+            T::zero(),
+            self.inertia.platform_mass_kg * self.gravity_m_s2,
+        );
+        for (leg, angles) in pa.iter().enumerate() {
+            let q = Vector3::new(theta[leg], angles.theta2_rad, angles.theta3_rad);
+            let (jl, _) = leg_jacobian(g, leg, &q, &zero);
+            let fl = jl
+                .transpose()
+                .lu()
+                .solve(&self.leg_gravity(&q))
+                .ok_or(KinematicsError::Singular)?;
+            f += fl;
+        }
+        let tau = j.transpose() * f;
+        if tau.iter().all(|v| v.is_finite()) {
+            Ok(tau)
+        } else {
+            Err(KinematicsError::Singular.into())
+        }
+    }
+
+    /// Jᵀ(θ): maps a force on the platform, N, to joint torques, N·m, so that
+    /// τ_ext = Jᵀ F (4.3.1), with J of (3.6.8). Control tick.
+    pub fn external_force_map(&self, theta: &Vector3<T>) -> Result<Matrix3<T>, DynamicsError> {
+        check_finite(theta)?;
+        let x = forward_kinematics(&self.geometry, theta)?;
+        Ok(jacobian(&self.geometry, &x, theta)?.transpose())
+    }
+
+    /// M, C, G and Jᵀ of (4.3.1) at one state in a single pass (one forward
+    /// kinematics). Control tick.
+    pub fn equation_terms(
+        &self,
+        theta: &Vector3<T>,
+        theta_dot: &Vector3<T>,
+    ) -> Result<EquationTerms<T>, DynamicsError> {
+        let cfg = self.configuration(theta)?;
+        Ok(EquationTerms {
+            mass: self.mass_of(&cfg),
+            bias_nm: self.bias_of(&cfg, theta_dot)?,
+            gravity_nm: self.gravity_of(&cfg),
+            force_map: cfg.j.transpose(),
+        })
+    }
+
+    /// Forward dynamics θ̈ = M⁻¹(Γ + Jᵀ F − C − G) (4.3.2), rad/s², for joint
+    /// angles `theta`, rad, rates `theta_dot`, rad/s, actuator torques
+    /// `tau_nm`, N·m, and an external force on the platform `f_ext_n`, N.
+    /// Unlike the printed `funcaoDinamicaDireta` (whose `q=0` should read
+    /// `q=O`, ERRATA) M, C, G are evaluated at the actual configuration.
+    /// Control tick.
+    pub fn forward_dynamics(
+        &self,
+        theta: &Vector3<T>,
+        theta_dot: &Vector3<T>,
+        tau_nm: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+    ) -> Result<Vector3<T>, DynamicsError> {
+        check_finite(tau_nm)?;
+        check_finite(f_ext_n)?;
+        let t = self.equation_terms(theta, theta_dot)?;
+        let rhs = tau_nm + t.force_map * f_ext_n - t.bias_nm - t.gravity_nm;
+        let acc = t
+            .mass
+            .cholesky()
+            .ok_or(DynamicsError::SingularMassMatrix)?
+            .solve(&rhs);
+        if acc.iter().all(|v| v.is_finite()) {
+            Ok(acc)
+        } else {
+            Err(DynamicsError::SingularMassMatrix)
+        }
+    }
+
+    // ---- inverse dynamics (section 4.2) ----------------------------------------
+
+    /// Inverse dynamics of section 4.2: actuator torques Γ, N·m, that produce
+    /// joint accelerations `theta_ddot`, rad/s², at `theta`, rad, and
+    /// `theta_dot`, rad/s, with an external force `f_ext_n`, N, on the
+    /// platform. See [`DeltaModel::inverse_dynamics_detailed`]. Control tick.
+    pub fn inverse_dynamics(
+        &self,
+        theta: &Vector3<T>,
+        theta_dot: &Vector3<T>,
+        theta_ddot: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+    ) -> Result<Vector3<T>, DynamicsError> {
+        Ok(self
+            .inverse_dynamics_detailed(theta, theta_dot, theta_ddot, f_ext_n)?
+            .torque_nm)
+    }
+
+    /// Inverse dynamics of section 4.2 with the interaction forces.
+    ///
+    /// 1. x from the forward kinematics, ẋ and ẍ from (3.7.1)-(3.7.3), the
+    ///    leg coordinates q_i, q̇_i, q̈_i from (3.4.36)-(3.4.38), (3.7.14)-(3.7.15).
+    /// 2. The passive rows (θ_i2, θ_i3, zero torque) of the leg equations
+    ///    M_i q̈_i + C_i + G_i = τ_i − J_iᵀ F_iP (4.2.5) and the platform
+    ///    equation m_p ẍ + m_p g e_z = F_ext + Σ F_iP (4.2.6) form the 9×9 system
+    ///    (4.2.11)-(4.2.14) (with the (4.2.12) erratum J2(1,·) → J2(2,·)),
+    ///    solved by LU.
+    /// 3. τ_i1 = J_i(·,1)ᵀ F_iP + (M_i q̈_i + C_i + G_i)_1 (4.2.15)-(4.2.17).
+    ///
+    /// Control tick (fixed-size 9×9 LU, no allocation).
+    pub fn inverse_dynamics_detailed(
+        &self,
+        theta: &Vector3<T>,
+        theta_dot: &Vector3<T>,
+        theta_ddot: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+    ) -> Result<InverseDynamics<T>, DynamicsError> {
+        check_finite(theta)?;
+        check_finite(theta_dot)?;
+        check_finite(theta_ddot)?;
+        check_finite(f_ext_n)?;
+        let g = &self.geometry;
+        let x = forward_kinematics(g, theta)?;
+        let (x_dot, x_ddot) = platform_acceleration(g, &x, theta, theta_dot, theta_ddot)?;
+        let pa = passive_angles(g, &x, theta)?;
+        let zero = Vector3::zeros();
+        let mut sys = SMatrix::<T, 9, 9>::zeros();
+        let mut rhs = SVector::<T, 9>::zeros();
+        let mut b = [zero; LEGS];
+        let mut ji = [Matrix3::zeros(); LEGS];
+        for leg in 0..LEGS {
+            let q = Vector3::new(theta[leg], pa[leg].theta2_rad, pa[leg].theta3_rad);
+            let (q_dot, q_ddot) = leg_rates(g, leg, &q, &x_dot, &x_ddot)?;
+            // The leg's own θ̈_i1 is the input; leg_rates reproduces it.
+            let q_ddot = Vector3::new(theta_ddot[leg], q_ddot[1], q_ddot[2]);
+            let q_dot = Vector3::new(theta_dot[leg], q_dot[1], q_dot[2]);
+            b[leg] = self.leg_mass_matrix(&q) * q_ddot
+                + self.leg_velocity_terms(&q, &q_dot)
+                + self.leg_gravity(&q);
+            let (jl, _) = leg_jacobian(g, leg, &q, &zero);
+            ji[leg] = jl;
+            for k in 0..2 {
+                let row = 2 * leg + k;
+                for c in 0..3 {
+                    sys[(row, 3 * leg + c)] = -jl[(c, k + 1)];
+                }
+                rhs[row] = b[leg][k + 1];
+            }
+            for c in 0..3 {
+                sys[(6 + c, 3 * leg + c)] = T::one();
+            }
+        }
+        let mp = self.inertia.platform_mass_kg;
+        let platform = x_ddot * mp + Vector3::new(T::zero(), T::zero(), mp * self.gravity_m_s2) - f_ext_n;
+        for c in 0..3 {
+            rhs[6 + c] = platform[c];
+        }
+        let f = sys.lu().solve(&rhs).ok_or(DynamicsError::SingularMassMatrix)?;
+        let mut out = InverseDynamics {
+            torque_nm: zero,
+            interaction_force_n: [zero; LEGS],
+        };
+        for leg in 0..LEGS {
+            let fl = Vector3::new(f[3 * leg], f[3 * leg + 1], f[3 * leg + 2]);
+            out.interaction_force_n[leg] = fl;
+            out.torque_nm[leg] = ji[leg].column(0).dot(&fl) + b[leg][0];
+        }
+        if out.torque_nm.iter().all(|v| v.is_finite()) {
+            Ok(out)
+        } else {
+            Err(DynamicsError::SingularMassMatrix)
+        }
+    }
+
+    // ---- energy -------------------------------------------------------------------
+
+    /// (kinetic, potential) energy of the mechanism, J: T = ½ θ̇ᵀ M θ̇ (legs,
+    /// actuators and platform) and U = Σ U_i + m_p g Z relative to the base
+    /// plane. For checks and simulations; control tick capable.
+    pub fn energy(&self, theta: &Vector3<T>, theta_dot: &Vector3<T>) -> Result<(T, T), DynamicsError> {
+        check_finite(theta_dot)?;
+        let cfg = self.configuration(theta)?;
+        let m = self.mass_of(&cfg);
+        let kinetic = theta_dot.dot(&(m * theta_dot)) * real::<T>(0.5);
+        let mut potential = self.inertia.platform_mass_kg * self.gravity_m_s2 * cfg.x.z;
+        for q in &cfg.q {
+            potential += self.leg_potential(q);
+        }
+        Ok((kinetic, potential))
+    }
+}
