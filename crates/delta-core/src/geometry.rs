@@ -183,8 +183,14 @@ mod tests {
             g.validate()
         };
         assert_eq!(with(|g| g.rod_m = -1.0), Err(GeometryError::NotPositive("rod_m")));
-        assert_eq!(with(|g| g.rod_m = f64::NAN), Err(GeometryError::NotPositive("rod_m")));
-        assert_eq!(with(|g| g.rod_spacing_m = 0.08), Err(GeometryError::RodSpacingTooWide));
+        assert_eq!(
+            with(|g| g.rod_m = f64::NAN),
+            Err(GeometryError::NotPositive("rod_m"))
+        );
+        assert_eq!(
+            with(|g| g.rod_spacing_m = 0.08),
+            Err(GeometryError::RodSpacingTooWide)
+        );
         assert_eq!(with(|g| g.base_side_m = 2.0), Err(GeometryError::LegCannotClose));
     }
 

@@ -1,0 +1,45 @@
+//! Dynamics terms the control tick needs (gravity compensation every tick;
+//! M, C for computed torque) and the full-model RHS the simulator integrates.
+//!
+//! Results log (host x86_64, `cargo bench -p delta-benches --bench dynamics`,
+//! medians of one run on the shared 2-core machine): see the closing note of
+//! the dynamics issue; the on-MCU cost comes with the firmware (QEMU -icount).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use delta_core::dynamics::DeltaModel;
+use delta_core::nalgebra::{RealField, Vector3};
+use delta_core::plant::Plant;
+use delta_core::real;
+
+fn bench_scalar<T: RealField + Copy>(c: &mut Criterion, name: &str) {
+    let m: DeltaModel<T> = DeltaModel::default();
+    let theta = Vector3::new(real::<T>(1.0544), real(0.89358), real(0.53135));
+    let w = Vector3::new(real::<T>(1.0), real(-1.0), real(1.0));
+    let tau = Vector3::new(real::<T>(0.1), real(0.1), real(0.2));
+    let f = Vector3::new(real::<T>(0.1), real(-0.2), real(3.0));
+    c.bench_function(&format!("gravity_torques {name}"), |b| {
+        b.iter(|| m.gravity_torques(black_box(&theta)))
+    });
+    c.bench_function(&format!("mass_matrix {name}"), |b| {
+        b.iter(|| m.mass_matrix(black_box(&theta)))
+    });
+    c.bench_function(&format!("forward_dynamics {name}"), |b| {
+        b.iter(|| m.forward_dynamics(black_box(&theta), black_box(&w), &tau, &f))
+    });
+    c.bench_function(&format!("inverse_dynamics {name}"), |b| {
+        b.iter(|| m.inverse_dynamics(black_box(&theta), black_box(&w), &tau, &f))
+    });
+}
+
+fn dynamics(c: &mut Criterion) {
+    bench_scalar::<f64>(c, "f64");
+    bench_scalar::<f32>(c, "f32");
+    let p = Plant::<f64>::default();
+    let (s, u) = p.rest_state(&Vector3::new(0.0, 0.0, 0.091)).expect("reachable");
+    c.bench_function("plant rhs f64", |b| {
+        b.iter(|| p.rhs(black_box(&s), &u, &Vector3::zeros()))
+    });
+}
+
+criterion_group!(benches, dynamics);
+criterion_main!(benches);

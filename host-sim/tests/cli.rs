@@ -1,0 +1,148 @@
+//! The public command-line interface: subcommands, JSON keys, exit codes.
+
+use std::process::{Command, Output};
+
+fn host_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_host-sim"))
+        .args(args)
+        .output()
+        .expect("host-sim runs")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+fn triple(v: &serde_json::Value) -> [f64; 3] {
+    let a = v.as_array().expect("array");
+    [
+        a[0].as_f64().unwrap(),
+        a[1].as_f64().unwrap(),
+        a[2].as_f64().unwrap(),
+    ]
+}
+
+#[test]
+fn ik_home_position() {
+    let out = host_sim(&["ik", "--xyz", "0,0,0.07", "--json"]);
+    assert!(out.status.success());
+    let v = json(&out);
+    for t in triple(&v["theta_rad"]) {
+        assert!((t - 1.1992).abs() < 5e-5, "{v}");
+    }
+    assert_eq!(v["passive_rad"].as_array().unwrap().len(), 3);
+    assert_eq!(triple(&v["xyz_m"]), [0.0, 0.0, 0.07]);
+}
+
+#[test]
+fn fk_and_jacobian_keys() {
+    let v = json(&host_sim(&["fk", "--theta", "1.1992,1.1992,1.1992", "--json"]));
+    let xyz = triple(&v["xyz_m"]);
+    assert!((xyz[2] - 0.07).abs() < 1e-5, "{v}");
+    let v = json(&host_sim(&[
+        "jacobian",
+        "--theta",
+        "0.4997,0.6168,1.0125",
+        "--json",
+    ]));
+    assert_eq!(v["jacobian"].as_array().unwrap().len(), 3);
+    assert!(v["condition"].as_f64().unwrap() >= 1.0);
+    let iso = v["isotropy"].as_f64().unwrap();
+    assert!(iso > 0.0 && iso <= 1.0);
+}
+
+#[test]
+fn workspace_keys() {
+    let v = json(&host_sim(&[
+        "workspace",
+        "--grid",
+        "20",
+        "--z-positive",
+        "--json",
+    ]));
+    let vol = v["volume_m3"].as_f64().unwrap();
+    assert!(vol > 2.0e-3 && vol < 3.5e-3, "{v}");
+    assert!(v["isotropy_index"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn dynamics_subcommands() {
+    let v = json(&host_sim(&[
+        "dynamics",
+        "fd",
+        "--theta",
+        "1.1992,1.1992,1.1992",
+        "--json",
+    ]));
+    let a = triple(&v["thetaddot_rad_s2"]);
+    assert!(a[0] > 80.0 && (a[0] - a[1]).abs() < 1e-9, "{v}");
+    let v = json(&host_sim(&[
+        "dynamics",
+        "gravity",
+        "--theta",
+        "1.1992,1.1992,1.1992",
+        "--json",
+    ]));
+    let g = triple(&v["tau_nm"]);
+    // Holding torque: id with zero motion equals the gravity torques.
+    let v = json(&host_sim(&[
+        "dynamics",
+        "id",
+        "--theta",
+        "1.1992,1.1992,1.1992",
+        "--json",
+    ]));
+    let t = triple(&v["tau_nm"]);
+    for k in 0..3 {
+        assert!((g[k] - t[k]).abs() < 1e-12 && g[k] < 0.0, "{g:?} {t:?}");
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    for args in [
+        &["ik", "--xyz", "1,2"][..],
+        &["ik", "--xyz", "a,b,c"],
+        &["ik", "--xyz", "0,0,NaN"],
+        &["ik", "--xyz", "0,0,0.5"],
+        &["fk", "--theta", "1,2,3,4"],
+        &["dynamics", "fd", "--theta", "1,1"],
+        &["workspace", "--grid", "1"],
+    ] {
+        let out = host_sim(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let out = host_sim(&["ik", "--xyz", "0,0,0.5", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(json(&out)["error"].as_str().unwrap().contains("leg 1"));
+}
+
+#[test]
+fn params_file_overrides_and_rejects_unknown_keys() {
+    let dir = std::env::temp_dir().join(format!("host-sim-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("good.toml");
+    std::fs::write(&good, "[geometry]\nrod_m = 0.095\n").unwrap();
+    let v = json(&host_sim(&[
+        "ik",
+        "--xyz",
+        "0,0,0.07",
+        "--json",
+        "--params",
+        good.to_str().unwrap(),
+    ]));
+    assert!((triple(&v["theta_rad"])[0] - 1.1992).abs() > 1e-3, "{v}");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[geometry]\nrod_lenght = 0.095\n").unwrap();
+    let out = host_sim(&["ik", "--xyz", "0,0,0.07", "--params", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("rod_lenght"));
+    let missing = host_sim(&["ik", "--xyz", "0,0,0.07", "--params", "/nonexistent.toml"]);
+    assert_eq!(missing.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
