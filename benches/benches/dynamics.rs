@@ -1,9 +1,13 @@
 //! Dynamics terms the control tick needs (gravity compensation every tick;
 //! M, C for computed torque) and the full-model RHS the simulator integrates.
 //!
-//! Results log (host x86_64, `cargo bench -p delta-benches --bench dynamics`,
-//! medians of one run on the shared 2-core machine): see the closing note of
-//! the dynamics issue; the on-MCU cost comes with the firmware (QEMU -icount).
+//! Results log (host x86_64, `cargo bench -p delta-benches --bench dynamics
+//! -- --warm-up-time 1 --measurement-time 2`, criterion point estimates of
+//! one run on the shared 2-core machine while two compiles ran beside it):
+//! - 2026-12-14: gravity_torques 1.72 µs (f64) / 1.02 µs (f32); mass_matrix
+//!   1.77 / 1.10 µs; forward_dynamics 3.18 / 2.28 µs; inverse_dynamics (9×9)
+//!   3.52 / 2.33 µs; full-model RHS (plant, f64) 2.58 µs. Gravity compensation
+//!   every tick costs about a thousandth of a 1 kHz period on the host.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use delta_core::dynamics::DeltaModel;

@@ -1,11 +1,14 @@
 //! Kinematics in the control tick: IK, closed-form FK, Jacobian, conditioning,
 //! f32 (the MCU's type) and f64.
 //!
-//! Results log (host x86_64, `cargo bench -p delta-benches --bench kinematics`,
-//! medians of one run on the shared 2-core machine):
-//! - 2026-12-14: ik f64 0.13 µs, fk f64 0.25 µs, jacobian f64 0.10 µs,
-//!   conditioning f64 0.9 µs; f32 within ±30 % of f64 (see the closing note of
-//!   issue 2). On-MCU cycle counts come with the firmware (QEMU -icount).
+//! Results log (host x86_64, `cargo bench -p delta-benches --bench kinematics
+//! -- --warm-up-time 1 --measurement-time 2`, criterion point estimates of
+//! one run on the shared 2-core machine while two compiles ran beside it):
+//! - 2026-12-14: ik 92 ns (f64) / 98 ns (f32); closed-form fk with two Newton
+//!   polish steps 416 / 417 ns; jacobian 142 / 59 ns; conditioning (SVD +
+//!   eigenvalues) 1.16 / 0.83 µs. One estimate tick (fk + jacobian) is about
+//!   0.5 µs on the host. On-MCU cycle counts come with the firmware (QEMU
+//!   -icount).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use delta_core::jacobian::{conditioning, jacobian};
