@@ -34,7 +34,13 @@ pub enum Command {
     /// Mechanism dynamics of section 4.3 (no motor electrics, as Appendix B).
     #[command(subcommand)]
     Dynamics(DynamicsCommand),
+    /// Closed-loop poles of the position (7.2) and force (7.3) loops: printed plants vs our model.
+    Analyze(AnalyzeArgs),
 }
+
+/// `analyze` arguments (none: the operating point is the dissertation's (0, 0, 0.091) m).
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {}
 
 /// `dynamics` subcommands.
 #[derive(Debug, Subcommand)]

@@ -6,6 +6,7 @@
 //! stderr (and `{"error": ...}` on stdout with `--json`).
 
 mod analysis;
+mod analyze;
 mod cli;
 mod dynamics_cmd;
 mod params;
@@ -33,6 +34,7 @@ fn run(cli: &Cli) -> Result<Report, String> {
         Command::Jacobian(a) => analysis::jacobian(&params, a),
         Command::Workspace(a) => analysis::workspace(&params, a, !cli.json),
         Command::Dynamics(d) => dynamics_cmd::run(&params, d),
+        Command::Analyze(a) => analyze::run(&params, a),
     }
 }
 
