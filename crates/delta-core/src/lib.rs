@@ -12,6 +12,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod dynamics;
 pub mod environment;
 pub mod error;

@@ -1,0 +1,1075 @@
+//! Control laws of the haptic display (dissertation chapter 5 and sections
+//! 7.1-7.3; course notes 7.2, 9.2 and 9.3).
+//!
+//! Every strategy turns one [`Measurement`] into one [`Command`] per control
+//! tick through the [`Controller`] trait:
+//!
+//! * [`ImpedanceController`] (5.1.4)-(5.1.8), (7.1.1)-(7.1.3): the
+//!   environment effort E (V) of a [`WallScene`] at the measured (x, ẋ),
+//!   U = Jᵀ E (+ G/α).
+//! * [`AdmittanceController`] (5.2, 7.2): measured force → [`VirtualMass`] →
+//!   position reference x_ref → lead/lag position compensators (7.2.4)-(7.2.7)
+//!   on x_ref − x → E → U = Jᵀ E (+ G/α).
+//! * [`ForceController`] (5.1.9)-(5.1.25), 7.3: F_ref from
+//!   [`VirtualMassParams::reference_force`], lead/lag force compensators
+//!   (7.3.4)-(7.3.7) on F_m − F_ref → E → U = Jᵀ E (+ G/α).
+//! * [`ComputedTorqueController`] (course 9.3): τ = M(q)(q̈_d + K_d ė + K_p e)
+//!   + C + G along a [`JointTrajectory`] (course 7.2), U = τ/α.
+//! * [`PdGravityController`] (course 9.2): τ = K_p e − K_d q̇ + G(q), U = τ/α.
+//!
+//! * [`ModalController`] (7.4): the admittance scheme with a multivariable
+//!   pole-placement position loop (poles −80, −60) on a 6-state reduced
+//!   model (reduced by residualising the sensor states, not by the printed
+//!   modal truncation; see the type's documentation).
+//!
+//! Units: E is the task-space effort in volts (the wall gains of 7.1 are V/m
+//! and V·s/m, the compensator gains V/m and V/N), U the three motor voltages,
+//! V, α the motor's N·m/V of (6.1.14). Output voltages are clamped to ±supply
+//! when [`ControlParams::saturate_output`] is set. Nothing here allocates or
+//! panics.
+
+use core::fmt;
+
+use nalgebra::{Matrix3, RealField, SMatrix, Vector3};
+
+use crate::dynamics::{DeltaModel, DynamicsError};
+use crate::environment::{Environment, EnvironmentError, VirtualMass, VirtualMassParams, WallScene};
+use crate::error::KinematicsError;
+use crate::filters::{Discretisation, FilterError, FirstOrder, LeadLag, PerAxis};
+use crate::jacobian::jacobian;
+use crate::kinematics::{forward_kinematics, inverse_kinematics};
+use crate::motor::MotorParams;
+use crate::plant::Plant as FullPlant;
+use crate::real;
+use crate::sensor::SensorParams;
+
+/// One tick's sensor data after state estimation (base frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement<T: RealField + Copy> {
+    /// θ: actuated joint angles, rad.
+    pub theta_rad: Vector3<T>,
+    /// θ̇: actuated joint rates, rad/s.
+    pub theta_dot_rad_s: Vector3<T>,
+    /// x: platform position (forward kinematics of θ), m.
+    pub x_m: Vector3<T>,
+    /// ẋ: platform velocity (filtered derivative, 7.3), m/s.
+    pub x_dot_m_s: Vector3<T>,
+    /// ẍ: platform acceleration (filtered second derivative, 7.3), m/s².
+    pub x_ddot_m_s2: Vector3<T>,
+    /// F_m: force the user applies on the platform (force sensor), N.
+    pub force_n: Vector3<T>,
+}
+
+impl<T: RealField + Copy> Measurement<T> {
+    /// A measurement at rest at joint angles `theta_rad` / platform position
+    /// `x_m` with no force.
+    pub fn at_rest(theta_rad: Vector3<T>, x_m: Vector3<T>) -> Self {
+        Self {
+            theta_rad,
+            theta_dot_rad_s: Vector3::zeros(),
+            x_m,
+            x_dot_m_s: Vector3::zeros(),
+            x_ddot_m_s2: Vector3::zeros(),
+            force_n: Vector3::zeros(),
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        [
+            &self.theta_rad,
+            &self.theta_dot_rad_s,
+            &self.x_m,
+            &self.x_dot_m_s,
+            &self.x_ddot_m_s2,
+            &self.force_n,
+        ]
+        .iter()
+        .all(|v| finite3(v))
+    }
+}
+
+/// One tick's output: the motor voltages plus references for telemetry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command<T: RealField + Copy> {
+    /// U: voltages of the three motors, V (saturated to ±supply when
+    /// [`ControlParams::saturate_output`]).
+    pub voltage_v: Vector3<T>,
+    /// Position reference of the tick, m (x_ref of the admittance loop, the
+    /// desired position of the joint-space laws, the measured x otherwise).
+    pub reference_x_m: Vector3<T>,
+    /// Force reference of the tick, N (F_ref of the force loop, the measured
+    /// force for the admittance loop, zero otherwise).
+    pub reference_force_n: Vector3<T>,
+    /// E: task-space effort before the Jᵀ mapping, V (zero for the
+    /// joint-space laws).
+    pub effort_v: Vector3<T>,
+}
+
+/// Why a control tick (or a controller's construction) failed. On an error
+/// the caller should command zero volts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// Kinematics failed (unreachable target, singular configuration, …).
+    Kinematics(KinematicsError),
+    /// The dynamics model failed.
+    Dynamics(DynamicsError),
+    /// A compensator could not be discretised.
+    Filter(FilterError),
+    /// Invalid environment parameters.
+    Environment(EnvironmentError),
+    /// A parameter is out of range; the field is named.
+    InvalidParameter(&'static str),
+    /// The measurement or `dt_s` is NaN/infinite (or `dt_s` ≤ 0).
+    NonFinite,
+    /// The strategy is not implemented.
+    Unsupported(Strategy),
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Kinematics(e) => e.fmt(f),
+            Self::Dynamics(e) => e.fmt(f),
+            Self::Filter(e) => e.fmt(f),
+            Self::Environment(e) => e.fmt(f),
+            Self::InvalidParameter(field) => write!(f, "control: invalid parameter {field}"),
+            Self::NonFinite => write!(f, "control: non-finite measurement or time step"),
+            Self::Unsupported(s) => write!(f, "control: strategy {} is not implemented", s.name()),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ControlError {}
+
+impl From<KinematicsError> for ControlError {
+    fn from(e: KinematicsError) -> Self {
+        Self::Kinematics(e)
+    }
+}
+
+impl From<DynamicsError> for ControlError {
+    fn from(e: DynamicsError) -> Self {
+        Self::Dynamics(e)
+    }
+}
+
+impl From<FilterError> for ControlError {
+    fn from(e: FilterError) -> Self {
+        Self::Filter(e)
+    }
+}
+
+impl From<EnvironmentError> for ControlError {
+    fn from(e: EnvironmentError) -> Self {
+        Self::Environment(e)
+    }
+}
+
+/// A control law run once per control tick.
+pub trait Controller<T: RealField + Copy> {
+    /// Computes the command for measurement `m`, `dt_s` (s) after the
+    /// previous tick. Control tick.
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError>;
+    /// Clears the internal state (filters, virtual mass, trajectory clock).
+    fn reset(&mut self);
+}
+
+/// The control strategies of the dissertation and the course notes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Strategy {
+    /// Impedance control, 5.1 and 7.1.
+    Impedance,
+    /// Admittance control, 5.2 and 7.2.
+    Admittance,
+    /// Force control, 5.1.9-5.1.25 and 7.3.
+    Force,
+    /// Modal (multivariable pole placement) control, 7.4.
+    Modal,
+    /// Computed torque along a joint trajectory, course notes 9.3.
+    ComputedTorque,
+    /// PD with gravity compensation, course notes 9.2.
+    PdGravity,
+}
+
+impl Strategy {
+    /// All strategies, in declaration order.
+    pub const ALL: [Strategy; 6] = [
+        Strategy::Impedance,
+        Strategy::Admittance,
+        Strategy::Force,
+        Strategy::Modal,
+        Strategy::ComputedTorque,
+        Strategy::PdGravity,
+    ];
+
+    /// Kebab-case name: "impedance", "admittance", "force", "modal",
+    /// "computed-torque", "pd-gravity".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Impedance => "impedance",
+            Self::Admittance => "admittance",
+            Self::Force => "force",
+            Self::Modal => "modal",
+            Self::ComputedTorque => "computed-torque",
+            Self::PdGravity => "pd-gravity",
+        }
+    }
+
+    /// Parses a [`Strategy::name`] (exact match).
+    pub fn from_name(name: &str) -> Option<Strategy> {
+        Self::ALL.iter().copied().find(|s| s.name() == name)
+    }
+
+    /// True when this crate implements the strategy (currently all).
+    pub fn is_implemented(self) -> bool {
+        true
+    }
+}
+
+impl fmt::Display for Strategy {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Time law of a rest-to-rest [`JointTrajectory`] (course notes 7.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Profile {
+    /// Cubic s(τ) = 3τ² − 2τ³: zero velocity at both ends, acceleration
+    /// jumps ±6/T² at the ends.
+    Cubic,
+    /// Quintic s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: zero velocity and acceleration at
+    /// both ends.
+    #[default]
+    Quintic,
+}
+
+/// Rest-to-rest joint-space trajectory q(t) = q0 + (q1 − q0) s(t/T)
+/// (course notes 7.2), with the time law of [`Profile`]. Before t = 0 it
+/// stays at q0, after t = T at q1, both at rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointTrajectory<T: RealField + Copy> {
+    /// Start, rad.
+    pub q0_rad: Vector3<T>,
+    /// End, rad.
+    pub q1_rad: Vector3<T>,
+    /// Duration T, s (> 0).
+    pub duration_s: T,
+    /// Time law.
+    pub profile: Profile,
+}
+
+impl<T: RealField + Copy> JointTrajectory<T> {
+    /// A trajectory from `q0_rad` to `q1_rad` in `duration_s` (> 0, finite).
+    pub fn new(
+        q0_rad: Vector3<T>,
+        q1_rad: Vector3<T>,
+        duration_s: T,
+        profile: Profile,
+    ) -> Result<Self, ControlError> {
+        if !(finite3(&q0_rad) && finite3(&q1_rad)) {
+            return Err(ControlError::NonFinite);
+        }
+        if !(duration_s > T::zero() && duration_s.is_finite()) {
+            return Err(ControlError::InvalidParameter("duration_s"));
+        }
+        Ok(Self {
+            q0_rad,
+            q1_rad,
+            duration_s,
+            profile,
+        })
+    }
+
+    /// A trajectory that holds `q_rad` (duration 1 s).
+    pub fn hold(q_rad: Vector3<T>) -> Self {
+        Self {
+            q0_rad: q_rad,
+            q1_rad: q_rad,
+            duration_s: T::one(),
+            profile: Profile::Quintic,
+        }
+    }
+
+    /// (q rad, q̇ rad/s, q̈ rad/s²) at time `t_s`, s. Control tick.
+    pub fn sample(&self, t_s: T) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
+        let d = self.q1_rad - self.q0_rad;
+        if !(t_s > T::zero()) {
+            return (self.q0_rad, Vector3::zeros(), Vector3::zeros());
+        }
+        if t_s >= self.duration_s {
+            return (self.q1_rad, Vector3::zeros(), Vector3::zeros());
+        }
+        let tt = self.duration_s;
+        let s = t_s / tt;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let (p, dp, ddp) = match self.profile {
+            Profile::Cubic => (
+                real::<T>(3.0) * s2 - real::<T>(2.0) * s3,
+                real::<T>(6.0) * s - real::<T>(6.0) * s2,
+                real::<T>(6.0) - real::<T>(12.0) * s,
+            ),
+            Profile::Quintic => {
+                let s4 = s3 * s;
+                let s5 = s4 * s;
+                (
+                    real::<T>(10.0) * s3 - real::<T>(15.0) * s4 + real::<T>(6.0) * s5,
+                    real::<T>(30.0) * s2 - real::<T>(60.0) * s3 + real::<T>(30.0) * s4,
+                    real::<T>(60.0) * s - real::<T>(180.0) * s2 + real::<T>(120.0) * s3,
+                )
+            }
+        };
+        (self.q0_rad + d * p, d * (dp / tt), d * (ddp / (tt * tt)))
+    }
+}
+
+/// Parameters of all strategies, with the dissertation's values where it
+/// gives them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        deserialize = "T: RealField + Copy + serde::Deserialize<'de>",
+        serialize = "T: RealField + Copy + serde::Serialize"
+    ))
+)]
+pub struct ControlParams<T: RealField + Copy> {
+    /// Add the gravity compensation G(θ)/α to the task-space laws (default
+    /// true). The joint-space laws always include G.
+    pub gravity_compensation: bool,
+    /// Clamp the output voltages to ±[`MotorParams::supply_v`] (default true).
+    pub saturate_output: bool,
+    /// Rate the lead/lag compensators are discretised at (Tustin), Hz
+    /// (1000, the dissertation's control rate). The `dt_s` passed to
+    /// [`Controller::step`] should be 1/this.
+    pub sample_rate_hz: T,
+    /// Impedance environment: the walls of 7.1 (8·10⁴ V/m, 4000 V·s/m).
+    pub walls: WallScene<T>,
+    /// Admittance / force-reference environment of 7.2-7.3 (m_v = 0.05 kg,
+    /// K_v = 80000 N/m, b_v = 100 N·s/m).
+    pub virtual_mass: VirtualMassParams<T>,
+    /// Position compensators (X, Y, Z) of the admittance loop, (7.2.4)-(7.2.7):
+    /// G = 79100 V/m.
+    pub position_compensators: [LeadLag<T>; 3],
+    /// Force compensators (X, Y, Z) of the force loop, (7.3.4)-(7.3.7):
+    /// G = 220 V/N.
+    pub force_compensators: [LeadLag<T>; 3],
+    /// K_p of computed torque, 1/s² (400: ω_n = 20 rad/s; not in the
+    /// dissertation).
+    pub computed_torque_kp_per_s2: T,
+    /// K_d of computed torque, 1/s (40: critically damped with K_p = 400).
+    pub computed_torque_kd_per_s: T,
+    /// K_p of PD + gravity, N·m/rad (0.5; not in the dissertation).
+    pub pd_kp_nm_per_rad: T,
+    /// K_d of PD + gravity, N·m·s/rad (0.02; not in the dissertation).
+    pub pd_kd_nm_s_per_rad: T,
+    /// Time law of [`ComputedTorqueController::move_to`] (quintic).
+    pub profile: Profile,
+    /// Closed-loop poles of the modal controller, rad/s (7.4: −80 and −60,
+    /// each three times). Both must be negative.
+    pub modal_poles_rad_s: [T; 2],
+    /// Platform position the modal controller's linear model is taken at, m
+    /// (the rest position (0, 0, 0.091) of chapter 7).
+    pub modal_operating_point_m: Vector3<T>,
+}
+
+impl<T: RealField + Copy> Default for ControlParams<T> {
+    fn default() -> Self {
+        Self {
+            gravity_compensation: true,
+            saturate_output: true,
+            sample_rate_hz: real(1000.0),
+            walls: WallScene::dissertation(),
+            virtual_mass: VirtualMassParams::dissertation(),
+            position_compensators: LeadLag::position_compensators(),
+            force_compensators: LeadLag::force_compensators(),
+            computed_torque_kp_per_s2: real(400.0),
+            computed_torque_kd_per_s: real(40.0),
+            pd_kp_nm_per_rad: real(0.5),
+            pd_kd_nm_s_per_rad: real(0.02),
+            profile: Profile::Quintic,
+            modal_poles_rad_s: [real(-80.0), real(-60.0)],
+            modal_operating_point_m: Vector3::new(T::zero(), T::zero(), real(0.091)),
+        }
+    }
+}
+
+impl<T: RealField + Copy> ControlParams<T> {
+    /// The dissertation defaults (same as `Default`).
+    pub fn dissertation() -> Self {
+        Self::default()
+    }
+
+    /// Checks the rate, the environments, the compensators and the gains.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if !(self.sample_rate_hz > T::zero() && self.sample_rate_hz.is_finite()) {
+            return Err(ControlError::InvalidParameter("sample_rate_hz"));
+        }
+        self.walls.validate()?;
+        self.virtual_mass.validate()?;
+        for c in self
+            .position_compensators
+            .iter()
+            .chain(self.force_compensators.iter())
+        {
+            c.validate()?;
+        }
+        for (name, v) in [
+            ("computed_torque_kp_per_s2", self.computed_torque_kp_per_s2),
+            ("computed_torque_kd_per_s", self.computed_torque_kd_per_s),
+            ("pd_kp_nm_per_rad", self.pd_kp_nm_per_rad),
+            ("pd_kd_nm_s_per_rad", self.pd_kd_nm_s_per_rad),
+        ] {
+            if !(v >= T::zero() && v.is_finite()) {
+                return Err(ControlError::InvalidParameter(name));
+            }
+        }
+        for p in self.modal_poles_rad_s {
+            if !(p < T::zero() && p.is_finite()) {
+                return Err(ControlError::InvalidParameter("modal_poles_rad_s"));
+            }
+        }
+        if !finite3(&self.modal_operating_point_m) {
+            return Err(ControlError::InvalidParameter("modal_operating_point_m"));
+        }
+        Ok(())
+    }
+}
+
+fn finite3<T: RealField + Copy>(v: &Vector3<T>) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+fn check_tick<T: RealField + Copy>(m: &Measurement<T>, dt_s: T) -> Result<(), ControlError> {
+    if m.is_finite() && dt_s > T::zero() && dt_s.is_finite() {
+        Ok(())
+    } else {
+        Err(ControlError::NonFinite)
+    }
+}
+
+/// Shared model and output stage: Jᵀ mapping, gravity compensation, α and
+/// saturation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Plant<T: RealField + Copy> {
+    model: DeltaModel<T>,
+    motor: MotorParams<T>,
+    gravity_compensation: bool,
+    saturate_output: bool,
+}
+
+impl<T: RealField + Copy> Plant<T> {
+    fn new(model: DeltaModel<T>, motor: MotorParams<T>, p: &ControlParams<T>) -> Result<Self, ControlError> {
+        model.validate()?;
+        motor
+            .validate()
+            .map_err(|_| ControlError::InvalidParameter("motor"))?;
+        Ok(Self {
+            model,
+            motor,
+            gravity_compensation: p.gravity_compensation,
+            saturate_output: p.saturate_output,
+        })
+    }
+
+    /// U = Jᵀ E (+ G(θ)/α), V.
+    fn task_voltage(&self, m: &Measurement<T>, effort_v: &Vector3<T>) -> Result<Vector3<T>, ControlError> {
+        let j = jacobian(&self.model.geometry, &m.x_m, &m.theta_rad)?;
+        let mut u = j.transpose() * effort_v;
+        if self.gravity_compensation {
+            let g = self.model.gravity_torques_at(&m.x_m, &m.theta_rad)?;
+            u += g / self.motor.alpha_nm_per_v();
+        }
+        Ok(u)
+    }
+
+    /// U = τ/α, V.
+    fn torque_voltage(&self, tau_nm: &Vector3<T>) -> Vector3<T> {
+        tau_nm / self.motor.alpha_nm_per_v()
+    }
+
+    fn finish(&self, u: Vector3<T>) -> Result<Vector3<T>, ControlError> {
+        if !finite3(&u) {
+            return Err(ControlError::NonFinite);
+        }
+        Ok(if self.saturate_output {
+            u.map(|v| self.motor.saturate_v(v))
+        } else {
+            u
+        })
+    }
+}
+
+/// Impedance control (5.1.4)-(5.1.8), (7.1.1)-(7.1.3): E = effort of the
+/// [`WallScene`] at the measured (x, ẋ) (zero in free space, K d − C ẋ·n̂
+/// along the wall normal in contact, so it pushes out of the wall),
+/// U = Jᵀ E + G(θ)/α.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpedanceController<T: RealField + Copy> {
+    plant: Plant<T>,
+    walls: WallScene<T>,
+}
+
+impl<T: RealField + Copy> ImpedanceController<T> {
+    /// Builds the controller. Offline.
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            plant: Plant::new(model, motor, params)?,
+            walls: params.walls,
+        })
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for ImpedanceController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        let e = self.walls.evaluate(&m.x_m, &m.x_dot_m_s).effort;
+        let u = self.plant.task_voltage(m, &e)?;
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: m.x_m,
+            reference_force_n: Vector3::zeros(),
+            effort_v: e,
+        })
+    }
+
+    fn reset(&mut self) {}
+}
+
+/// Admittance control (5.2, 7.2, Figure 37): the measured force drives the
+/// [`VirtualMass`] (contact case from the platform position,
+/// [`VirtualMass::step_at`]), whose position is the reference x_ref of the
+/// per-axis lead/lag position compensators C_i (7.2.4)-(7.2.7), Tustin at
+/// [`ControlParams::sample_rate_hz`]: E_i = C_i(x_ref,i − x_i),
+/// U = Jᵀ E + G(θ)/α.
+///
+/// On the first tick after construction or [`Controller::reset`] the virtual
+/// mass is placed at rest at the measured x and then advanced by `dt_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdmittanceController<T: RealField + Copy> {
+    plant: Plant<T>,
+    mass: VirtualMass<T>,
+    compensators: PerAxis<FirstOrder<T>>,
+    started: bool,
+}
+
+impl<T: RealField + Copy> AdmittanceController<T> {
+    /// Builds the controller (discretises the compensators). Offline.
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            plant: Plant::new(model, motor, params)?,
+            mass: VirtualMass::new(params.virtual_mass, Vector3::zeros())?,
+            compensators: PerAxis::lead_lag(
+                &params.position_compensators,
+                params.sample_rate_hz,
+                Discretisation::Tustin,
+            )?,
+            started: false,
+        })
+    }
+
+    /// The virtual mass (its state is the position reference).
+    pub fn virtual_mass(&self) -> &VirtualMass<T> {
+        &self.mass
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for AdmittanceController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        if !self.started {
+            self.mass.set_state(m.x_m, Vector3::zeros());
+            self.started = true;
+        }
+        let (x_ref, _) = self.mass.step_at(&m.force_n, &m.x_m, dt_s);
+        let e = self.compensators.step(&(x_ref - m.x_m));
+        let u = self.plant.task_voltage(m, &e)?;
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: x_ref,
+            reference_force_n: m.force_n,
+            effort_v: e,
+        })
+    }
+
+    fn reset(&mut self) {
+        self.compensators.reset();
+        self.started = false;
+    }
+}
+
+/// Force control (5.1.9)-(5.1.25), 7.3: F_ref =
+/// [`VirtualMassParams::reference_force`] at the measured (x, ẋ, ẍ) (the
+/// estimator's filtered derivatives), per-axis lead/lag force compensators
+/// C_i (7.3.4)-(7.3.7), Tustin: E_i = C_i(F_m,i − F_ref,i), U = Jᵀ E + G(θ)/α.
+///
+/// Sign: the error is F_m − F_ref, as in (5.1.11). The printed force plants
+/// (7.3.1)-(7.3.3) (effort E → measured force F_m) have negative gains
+/// (−3170, −3927): pushing the platform along +E unloads the user's hand.
+/// With F_m − F_ref the loop is stable (poles near the printed −1120,
+/// −1170 ± 1020i, see [`LeadLag::force_x`]); with F_ref − F_m it is not.
+/// Physically: a user who pushes harder than the virtual system needs
+/// (F_m > F_ref) gets E along the push, so the platform yields.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceController<T: RealField + Copy> {
+    plant: Plant<T>,
+    reference: VirtualMassParams<T>,
+    compensators: PerAxis<FirstOrder<T>>,
+}
+
+impl<T: RealField + Copy> ForceController<T> {
+    /// Builds the controller (discretises the compensators). Offline.
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            plant: Plant::new(model, motor, params)?,
+            reference: params.virtual_mass,
+            compensators: PerAxis::lead_lag(
+                &params.force_compensators,
+                params.sample_rate_hz,
+                Discretisation::Tustin,
+            )?,
+        })
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for ForceController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        let f_ref = self
+            .reference
+            .reference_force(&m.x_m, &m.x_dot_m_s, &m.x_ddot_m_s2);
+        let e = self.compensators.step(&(m.force_n - f_ref));
+        let u = self.plant.task_voltage(m, &e)?;
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: m.x_m,
+            reference_force_n: f_ref,
+            effort_v: e,
+        })
+    }
+
+    fn reset(&mut self) {
+        self.compensators.reset();
+    }
+}
+
+/// Computed torque (course notes 9.3): with e = q_d − q, ė = q̇_d − q̇,
+/// τ = M(q)(q̈_d + K_d ė + K_p e) + C(q, q̇) + G(q), U = τ/α. On the exact
+/// model the error obeys ë + K_d ė + K_p e = 0.
+///
+/// The trajectory clock starts at 0 with [`Self::set_trajectory`] /
+/// [`Self::move_to`] and advances by `dt_s` after each tick (the first tick
+/// samples t = 0). Without a trajectory the controller holds the joint
+/// angles measured at its first tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComputedTorqueController<T: RealField + Copy> {
+    plant: Plant<T>,
+    kp_per_s2: T,
+    kd_per_s: T,
+    profile: Profile,
+    trajectory: Option<JointTrajectory<T>>,
+    time_s: T,
+}
+
+impl<T: RealField + Copy> ComputedTorqueController<T> {
+    /// Builds the controller. Offline.
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            plant: Plant::new(model, motor, params)?,
+            kp_per_s2: params.computed_torque_kp_per_s2,
+            kd_per_s: params.computed_torque_kd_per_s,
+            profile: params.profile,
+            trajectory: None,
+            time_s: T::zero(),
+        })
+    }
+
+    /// Follows `trajectory` from t = 0.
+    pub fn set_trajectory(&mut self, trajectory: JointTrajectory<T>) {
+        self.trajectory = Some(trajectory);
+        self.time_s = T::zero();
+    }
+
+    /// The active trajectory, if any.
+    pub fn trajectory(&self) -> Option<&JointTrajectory<T>> {
+        self.trajectory.as_ref()
+    }
+
+    /// Time on the trajectory clock, s.
+    pub fn time_s(&self) -> T {
+        self.time_s
+    }
+
+    /// Plans a rest-to-rest joint-space move (profile
+    /// [`ControlParams::profile`]) from `theta_now_rad` to the inverse
+    /// kinematics of `x_target_m` in `duration_s`, like Force Dimension's
+    /// `drdMoveTo`. Errors: unreachable target, bad duration.
+    pub fn move_to(
+        &mut self,
+        theta_now_rad: &Vector3<T>,
+        x_target_m: &Vector3<T>,
+        duration_s: T,
+    ) -> Result<(), ControlError> {
+        let q1 = inverse_kinematics(&self.plant.model.geometry, x_target_m)?;
+        let traj = JointTrajectory::new(*theta_now_rad, q1, duration_s, self.profile)?;
+        self.set_trajectory(traj);
+        Ok(())
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for ComputedTorqueController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        let traj = *self.trajectory.get_or_insert(JointTrajectory::hold(m.theta_rad));
+        let (qd, qd_dot, qd_ddot) = traj.sample(self.time_s);
+        let e = qd - m.theta_rad;
+        let e_dot = qd_dot - m.theta_dot_rad_s;
+        let terms = self
+            .plant
+            .model
+            .equation_terms(&m.theta_rad, &m.theta_dot_rad_s)?;
+        let v = qd_ddot + e_dot * self.kd_per_s + e * self.kp_per_s2;
+        let tau = terms.mass * v + terms.bias_nm + terms.gravity_nm;
+        let u = self.plant.torque_voltage(&tau);
+        let x_ref = forward_kinematics(&self.plant.model.geometry, &qd).unwrap_or(m.x_m);
+        self.time_s += dt_s;
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: x_ref,
+            reference_force_n: Vector3::zeros(),
+            effort_v: Vector3::zeros(),
+        })
+    }
+
+    fn reset(&mut self) {
+        self.trajectory = None;
+        self.time_s = T::zero();
+    }
+}
+
+/// PD with gravity compensation (course notes 9.2): with e = q_d − q,
+/// τ = K_p e − K_d q̇ + G(q), U = τ/α. Asymptotically stable at q_d for any
+/// K_p, K_d > 0 (Lyapunov, course 9.2). Without a target it holds the joint
+/// angles measured at its first tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PdGravityController<T: RealField + Copy> {
+    plant: Plant<T>,
+    kp_nm_per_rad: T,
+    kd_nm_s_per_rad: T,
+    target_rad: Option<Vector3<T>>,
+}
+
+impl<T: RealField + Copy> PdGravityController<T> {
+    /// Builds the controller. Offline.
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            plant: Plant::new(model, motor, params)?,
+            kp_nm_per_rad: params.pd_kp_nm_per_rad,
+            kd_nm_s_per_rad: params.pd_kd_nm_s_per_rad,
+            target_rad: None,
+        })
+    }
+
+    /// Sets the joint target q_d, rad.
+    pub fn set_target_joint(&mut self, q_rad: Vector3<T>) -> Result<(), ControlError> {
+        if !finite3(&q_rad) {
+            return Err(ControlError::NonFinite);
+        }
+        self.target_rad = Some(q_rad);
+        Ok(())
+    }
+
+    /// Sets the target from a platform position, m (inverse kinematics).
+    pub fn set_target_position(&mut self, x_m: &Vector3<T>) -> Result<(), ControlError> {
+        let q = inverse_kinematics(&self.plant.model.geometry, x_m)?;
+        self.set_target_joint(q)
+    }
+
+    /// The joint target, rad.
+    pub fn target_rad(&self) -> Option<Vector3<T>> {
+        self.target_rad
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for PdGravityController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        let qd = *self.target_rad.get_or_insert(m.theta_rad);
+        let g = self.plant.model.gravity_torques_at(&m.x_m, &m.theta_rad)?;
+        let tau = (qd - m.theta_rad) * self.kp_nm_per_rad - m.theta_dot_rad_s * self.kd_nm_s_per_rad + g;
+        let u = self.plant.torque_voltage(&tau);
+        let x_ref = forward_kinematics(&self.plant.model.geometry, &qd).unwrap_or(m.x_m);
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: x_ref,
+            reference_force_n: Vector3::zeros(),
+            effort_v: Vector3::zeros(),
+        })
+    }
+
+    fn reset(&mut self) {
+        self.target_rad = None;
+    }
+}
+
+/// Multivariable pole placement on a reduced 6-state model (7.4, Figure 49),
+/// used as the position loop of the admittance scheme: the measured force
+/// drives the [`VirtualMass`] as in [`AdmittanceController`], its
+/// (x_ref, ẋ_ref) is mapped to joint space (θ_ref by inverse kinematics,
+/// θ̇_ref = J⁻¹ ẋ_ref) and U = G(θ)/α − K [θ − θ_ref; θ̇ − θ̇_ref].
+///
+/// # Design (offline, in [`ModalController::new`])
+///
+/// 1. The 12-state model of 6.3 ([`crate::plant::Plant`]: mechanism, motors,
+///    force sensor) is linearised at rest at
+///    [`ControlParams::modal_operating_point_m`], without dry friction (the
+///    linear model (6.3.8) has none; the smoothed tanh would add n c/ω_s of
+///    damping), inputs: the three voltages.
+/// 2. Order reduction 12 → 6 eliminating the six fast sensor poles. The
+///    dissertation truncates the modal form (x = T x*, keeping the six
+///    dominant modes, F_m, H_r); this implementation instead residualises the
+///    sensor states (singular perturbation: ṡ_sensor = 0), which removes the
+///    same fast poles and keeps the physical state (θ, θ̇) so that no modal
+///    observer is needed: A_r = A₁₁ − A₁₂ A₂₂⁻¹ A₂₁, B_r = B₁ − A₁₂ A₂₂⁻¹ B₂.
+///    This is a deviation from the printed procedure in the reduction step
+///    only; the reduced model's closed-loop poles are the printed ones.
+///    On the full 12-state linear model the same gain gives six dominant
+///    poles near −66 ± 12i (|s|² within 6 % of 80·60) and six fast, stable
+///    sensor poles near −750 ± 1245i (tests/control.rs).
+/// 3. A_r = `[[0, I], [A_θ, A_θ̇]]`, B_r = `[[0], [B_θ]]`, so the gain
+///    K = B_θ⁻¹ [A_θ + p₁p₂ I, A_θ̇ − (p₁ + p₂) I] gives
+///    A_r − B_r K = `[[0, I], [−p₁p₂ I, (p₁ + p₂) I]]`: every joint has the
+///    poles p₁ = −80 and p₂ = −60 rad/s (7.4).
+///
+/// The gain is fixed (computed at the operating point); G(θ)/α is evaluated
+/// at the measured state every tick (always, regardless of
+/// [`ControlParams::gravity_compensation`], since the linear design assumes
+/// it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalController<T: RealField + Copy> {
+    plant: Plant<T>,
+    mass: VirtualMass<T>,
+    gain: SMatrix<T, 3, 6>,
+    reduced_a: SMatrix<T, 6, 6>,
+    reduced_b: SMatrix<T, 6, 3>,
+    started: bool,
+}
+
+impl<T: RealField + Copy> ModalController<T> {
+    /// Designs the controller (linearisation, reduction, pole placement) for
+    /// the mechanism `model`, the motors `motor` and the force sensor
+    /// `sensor`. Offline (fixed-size, no allocation).
+    pub fn new(
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+        sensor: SensorParams<T>,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        let mut design_motor = motor;
+        design_motor.dry_friction_nm = T::zero();
+        let full = FullPlant {
+            model,
+            motor: design_motor,
+            sensor,
+        };
+        let (s0, u0) = full.rest_state(&params.modal_operating_point_m)?;
+        let (a, b, _, _) = full.linearise(&s0, &u0, &Vector3::zeros())?;
+        let a11: SMatrix<T, 6, 6> = a.fixed_view::<6, 6>(0, 0).into_owned();
+        let a12: SMatrix<T, 6, 6> = a.fixed_view::<6, 6>(0, 6).into_owned();
+        let a21: SMatrix<T, 6, 6> = a.fixed_view::<6, 6>(6, 0).into_owned();
+        let a22: SMatrix<T, 6, 6> = a.fixed_view::<6, 6>(6, 6).into_owned();
+        let b1: SMatrix<T, 6, 3> = b.fixed_view::<6, 3>(0, 0).into_owned();
+        let b2: SMatrix<T, 6, 3> = b.fixed_view::<6, 3>(6, 0).into_owned();
+        let lu = a22.lu();
+        let a22_a21 = lu.solve(&a21).ok_or(ControlError::InvalidParameter("sensor"))?;
+        let a22_b2 = lu.solve(&b2).ok_or(ControlError::InvalidParameter("sensor"))?;
+        let reduced_a = a11 - a12 * a22_a21;
+        let reduced_b = b1 - a12 * a22_b2;
+        let [p1, p2] = params.modal_poles_rad_s;
+        let a_theta: Matrix3<T> = reduced_a.fixed_view::<3, 3>(3, 0).into_owned();
+        let a_theta_dot: Matrix3<T> = reduced_a.fixed_view::<3, 3>(3, 3).into_owned();
+        let b_theta: Matrix3<T> = reduced_b.fixed_view::<3, 3>(3, 0).into_owned();
+        let b_inv = b_theta
+            .try_inverse()
+            .ok_or(ControlError::InvalidParameter("motor"))?;
+        let k_pos = b_inv * (a_theta + Matrix3::identity() * (p1 * p2));
+        let k_vel = b_inv * (a_theta_dot - Matrix3::identity() * (p1 + p2));
+        let mut gain = SMatrix::<T, 3, 6>::zeros();
+        gain.fixed_view_mut::<3, 3>(0, 0).copy_from(&k_pos);
+        gain.fixed_view_mut::<3, 3>(0, 3).copy_from(&k_vel);
+        if !gain.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite);
+        }
+        let mut p = *params;
+        p.gravity_compensation = true;
+        Ok(Self {
+            plant: Plant::new(model, motor, &p)?,
+            mass: VirtualMass::new(params.virtual_mass, Vector3::zeros())?,
+            gain,
+            reduced_a,
+            reduced_b,
+            started: false,
+        })
+    }
+
+    /// The state-feedback gain K (3×6, V/rad and V·s/rad) on [δθ; δθ̇].
+    pub fn gain(&self) -> &SMatrix<T, 3, 6> {
+        &self.gain
+    }
+
+    /// The reduced model (A_r 6×6, B_r 6×3) on the state [θ; θ̇].
+    pub fn reduced_model(&self) -> (&SMatrix<T, 6, 6>, &SMatrix<T, 6, 3>) {
+        (&self.reduced_a, &self.reduced_b)
+    }
+
+    /// The virtual mass (its state is the position reference).
+    pub fn virtual_mass(&self) -> &VirtualMass<T> {
+        &self.mass
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for ModalController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        check_tick(m, dt_s)?;
+        if !self.started {
+            self.mass.set_state(m.x_m, Vector3::zeros());
+            self.started = true;
+        }
+        let (x_ref, v_ref) = self.mass.step_at(&m.force_n, &m.x_m, dt_s);
+        let g = &self.plant.model.geometry;
+        let theta_ref = inverse_kinematics(g, &x_ref)?;
+        let j_ref = jacobian(g, &x_ref, &theta_ref)?;
+        let theta_dot_ref = j_ref.lu().solve(&v_ref).ok_or(KinematicsError::Singular)?;
+        let mut err = SMatrix::<T, 6, 1>::zeros();
+        err.fixed_rows_mut::<3>(0).copy_from(&(m.theta_rad - theta_ref));
+        err.fixed_rows_mut::<3>(3)
+            .copy_from(&(m.theta_dot_rad_s - theta_dot_ref));
+        let feedback: Vector3<T> = -(self.gain * err);
+        let u = self.plant.task_voltage(m, &Vector3::zeros())? + feedback;
+        Ok(Command {
+            voltage_v: self.plant.finish(u)?,
+            reference_x_m: x_ref,
+            reference_force_n: m.force_n,
+            effort_v: Vector3::zeros(),
+        })
+    }
+
+    fn reset(&mut self) {
+        self.started = false;
+    }
+}
+
+/// Any implemented strategy behind one type (static dispatch, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)]
+pub enum AnyController<T: RealField + Copy> {
+    /// [`Strategy::Impedance`].
+    Impedance(ImpedanceController<T>),
+    /// [`Strategy::Admittance`].
+    Admittance(AdmittanceController<T>),
+    /// [`Strategy::Force`].
+    Force(ForceController<T>),
+    /// [`Strategy::ComputedTorque`].
+    ComputedTorque(ComputedTorqueController<T>),
+    /// [`Strategy::PdGravity`].
+    PdGravity(PdGravityController<T>),
+    /// [`Strategy::Modal`].
+    Modal(ModalController<T>),
+}
+
+impl<T: RealField + Copy> AnyController<T> {
+    /// Builds the controller of `strategy` (the modal design uses the
+    /// default [`SensorParams`]; use [`ModalController::new`] for others).
+    /// Offline.
+    pub fn new(
+        strategy: Strategy,
+        params: &ControlParams<T>,
+        model: DeltaModel<T>,
+        motor: MotorParams<T>,
+    ) -> Result<Self, ControlError> {
+        Ok(match strategy {
+            Strategy::Impedance => Self::Impedance(ImpedanceController::new(params, model, motor)?),
+            Strategy::Admittance => Self::Admittance(AdmittanceController::new(params, model, motor)?),
+            Strategy::Force => Self::Force(ForceController::new(params, model, motor)?),
+            Strategy::ComputedTorque => {
+                Self::ComputedTorque(ComputedTorqueController::new(params, model, motor)?)
+            }
+            Strategy::PdGravity => Self::PdGravity(PdGravityController::new(params, model, motor)?),
+            Strategy::Modal => Self::Modal(ModalController::new(
+                params,
+                model,
+                motor,
+                SensorParams::default(),
+            )?),
+        })
+    }
+
+    /// The strategy this controller implements.
+    pub fn strategy(&self) -> Strategy {
+        match self {
+            Self::Impedance(_) => Strategy::Impedance,
+            Self::Admittance(_) => Strategy::Admittance,
+            Self::Force(_) => Strategy::Force,
+            Self::ComputedTorque(_) => Strategy::ComputedTorque,
+            Self::PdGravity(_) => Strategy::PdGravity,
+            Self::Modal(_) => Strategy::Modal,
+        }
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for AnyController<T> {
+    fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
+        match self {
+            Self::Impedance(c) => c.step(m, dt_s),
+            Self::Admittance(c) => c.step(m, dt_s),
+            Self::Force(c) => c.step(m, dt_s),
+            Self::ComputedTorque(c) => c.step(m, dt_s),
+            Self::PdGravity(c) => c.step(m, dt_s),
+            Self::Modal(c) => c.step(m, dt_s),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Self::Impedance(c) => c.reset(),
+            Self::Admittance(c) => c.reset(),
+            Self::Force(c) => c.reset(),
+            Self::ComputedTorque(c) => c.reset(),
+            Self::PdGravity(c) => c.reset(),
+            Self::Modal(c) => c.reset(),
+        }
+    }
+}
