@@ -1,0 +1,183 @@
+//! Helpers shared by the integration tests: message strategies and a
+//! reference framer for hand-made payloads.
+#![allow(dead_code)]
+
+use delta_proto::{
+    encode_device, encode_host, BoardId, DeviceMsg, FaultKind, HostMsg, ParamId, ProtocolVersion, StrategyId,
+    MAX_FRAME, PROTOCOL_VERSION,
+};
+use proptest::prelude::*;
+
+/// Encodes a host message into a fresh vector (whole frame, delimiter included).
+pub fn host_frame(msg: &HostMsg) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    encode_host(msg, &mut buf)
+        .expect("every host message fits MAX_FRAME")
+        .to_vec()
+}
+
+/// Encodes a device message into a fresh vector (whole frame, delimiter included).
+pub fn device_frame(msg: &DeviceMsg) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    encode_device(msg, &mut buf)
+        .expect("every device message fits MAX_FRAME")
+        .to_vec()
+}
+
+/// Reference COBS encoder (independent of the crate's).
+pub fn cobs(src: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(src.len() + 2 + src.len() / 254);
+    let mut block = Vec::new();
+    for &b in src {
+        if b == 0 {
+            out.push(block.len() as u8 + 1);
+            out.append(&mut block);
+        } else {
+            block.push(b);
+            if block.len() == 254 {
+                out.push(0xFF);
+                out.append(&mut block);
+            }
+        }
+    }
+    out.push(block.len() as u8 + 1);
+    out.append(&mut block);
+    out
+}
+
+/// Reference COBS decoder; `None` if malformed.
+pub fn uncobs(src: &[u8]) -> Option<Vec<u8>> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < src.len() {
+        let code = src[i] as usize;
+        if code == 0 || i + code > src.len() {
+            return None;
+        }
+        out.extend_from_slice(&src[i + 1..i + code]);
+        i += code;
+        if code != 0xFF && i < src.len() {
+            out.push(0);
+        }
+    }
+    Some(out)
+}
+
+/// CRC-32/ISO-HDLC of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes)
+}
+
+/// A whole frame around an arbitrary (hand-made) postcard body: body ++ CRC,
+/// COBS, delimiter.
+pub fn frame_from_body(body: &[u8]) -> Vec<u8> {
+    let mut payload = body.to_vec();
+    payload.extend_from_slice(&crc32(body).to_le_bytes());
+    let mut frame = cobs(&payload);
+    frame.push(0);
+    frame
+}
+
+/// Any f32 bit pattern, NaNs and infinities included.
+pub fn any_f32() -> impl Strategy<Value = f32> {
+    any::<u32>().prop_map(f32::from_bits)
+}
+
+/// A version compatible with ours (same major, any minor).
+pub fn compatible_version() -> impl Strategy<Value = ProtocolVersion> {
+    any::<u8>().prop_map(|minor| ProtocolVersion {
+        major: PROTOCOL_VERSION.major,
+        minor,
+    })
+}
+
+pub fn strategy_id() -> impl Strategy<Value = StrategyId> {
+    proptest::sample::select(StrategyId::ALL.to_vec())
+}
+
+pub fn param_id() -> impl Strategy<Value = ParamId> {
+    proptest::sample::select(ParamId::ALL.to_vec())
+}
+
+pub fn board_id() -> impl Strategy<Value = BoardId> {
+    proptest::sample::select(vec![BoardId::Stm32f407, BoardId::Qemu, BoardId::Host])
+}
+
+pub fn fault_kind() -> impl Strategy<Value = FaultKind> {
+    proptest::sample::select(vec![
+        FaultKind::Watchdog,
+        FaultKind::EmergencyStop,
+        FaultKind::JointLimit,
+        FaultKind::WorkspaceLimit,
+        FaultKind::Encoder,
+        FaultKind::ForceSensor,
+        FaultKind::Overrun,
+        FaultKind::Kinematics,
+        FaultKind::Link,
+        FaultKind::Internal,
+    ])
+}
+
+/// Every host message variant with arbitrary fields (compatible version).
+pub fn host_msg() -> impl Strategy<Value = HostMsg> {
+    prop_oneof![
+        (compatible_version(), any::<u32>()).prop_map(|(protocol_version, host_seq)| HostMsg::Hello {
+            protocol_version,
+            host_seq
+        }),
+        strategy_id().prop_map(HostMsg::SelectStrategy),
+        (param_id(), any_f32()).prop_map(|(id, value)| HostMsg::SetParameter { id, value }),
+        Just(HostMsg::Enable),
+        Just(HostMsg::Disable),
+        Just(HostMsg::Heartbeat),
+        Just(HostMsg::EmergencyStop),
+        (any::<u32>(), any::<[i32; 3]>(), any::<[i16; 3]>()).prop_map(
+            |(seq, encoder_counts, force_counts)| {
+                HostMsg::SensorFrame {
+                    seq,
+                    encoder_counts,
+                    force_counts,
+                }
+            }
+        ),
+    ]
+}
+
+fn f32x3() -> impl Strategy<Value = [f32; 3]> {
+    [any_f32(), any_f32(), any_f32()]
+}
+
+/// Every device message variant with arbitrary fields (compatible version).
+pub fn device_msg() -> impl Strategy<Value = DeviceMsg> {
+    prop_oneof![
+        (compatible_version(), any::<[u8; 3]>(), board_id(), any::<u32>()).prop_map(
+            |(protocol_version, firmware_version, board, tick_rate_hz)| DeviceMsg::HelloReply {
+                protocol_version,
+                firmware_version,
+                board,
+                tick_rate_hz,
+            }
+        ),
+        (
+            (any::<u32>(), any::<u64>(), f32x3(), f32x3()),
+            (f32x3(), f32x3(), any::<u8>(), any::<u16>(), any::<u32>())
+        )
+            .prop_map(
+                |((seq, time_us, theta_rad, x_m), (force_n, voltage_v, state, fault_flags, overruns))| {
+                    DeviceMsg::Telemetry {
+                        seq,
+                        time_us,
+                        theta_rad,
+                        x_m,
+                        force_n,
+                        voltage_v,
+                        state,
+                        fault_flags,
+                        overruns,
+                    }
+                }
+            ),
+        (fault_kind(), any::<u16>()).prop_map(|(kind, detail)| DeviceMsg::FaultReport { kind, detail }),
+        (any::<u32>(), any::<[i16; 3]>()).prop_map(|(seq, duty)| DeviceMsg::ActuationFrame { seq, duty }),
+    ]
+}
