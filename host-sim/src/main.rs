@@ -10,6 +10,12 @@ mod analyze;
 mod cli;
 mod dynamics_cmd;
 mod params;
+#[allow(dead_code)] // wired into `run` next
+mod plots;
+#[allow(dead_code)]
+mod record;
+#[allow(dead_code)]
+mod sim;
 
 use std::process::ExitCode;
 

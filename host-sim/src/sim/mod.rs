@@ -1,0 +1,76 @@
+//! Plant simulator core of the host binary: the full nonlinear model of the
+//! manipulator (dissertation section 6.3, (6.3.4)-(6.3.5), through
+//! [`delta_core::plant::Plant`]) integrated with fixed-step RK4 inside each
+//! 1 kHz control period, mechanical joint stops, the sensors as the device's
+//! firmware sees them (quadrature encoders on the motor shafts, a quantised
+//! and noisy force ADC), and scripted users that push on the handle.
+//!
+//! * [`plant_sim`]: [`PlantSim`], its configuration, [`SensorFrame`] and
+//!   [`Truth`];
+//! * [`users`]: the [`User`] trait, the scripted push of section 7.1
+//!   (Gráfico 1), a mass-spring-damper hand model tracking a moving set point,
+//!   and the circular-XY-with-Z-strokes path of the experiments of section 9.1.
+//!
+//! Determinism: everything is `f64`, fixed-step and single-threaded, and the
+//! only randomness (the force-sensor noise) comes from a seeded generator
+//! implemented here ([`plant_sim::NoiseSource`]: SplitMix64 + Box–Muller), so
+//! the same seed and inputs give bit-identical outputs on the same build, and
+//! no dependency update can change the noise sequence of a recorded run.
+
+pub mod plant_sim;
+pub mod users;
+
+use std::fmt;
+
+use delta_core::dynamics::DynamicsError;
+
+// The `run` command (wired later) and the tests use these names.
+#[allow(unused_imports)]
+pub use plant_sim::{JointStops, PlantSim, SensorFrame, SimConfig, Truth, DUTY_FULL_SCALE};
+#[allow(unused_imports)]
+pub use users::{
+    CircleWithStrokes, HandModel, HandParams, NoUser, ScriptedPush, SetPointPath, User, Waypoints,
+};
+
+/// Why the simulator refused a configuration or could not advance.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A configuration value is out of range; the message names it.
+    InvalidConfig(String),
+    /// The model could not be evaluated (unreachable, singular or
+    /// non-assemblable configuration) at simulated time `t_s`.
+    Model {
+        /// Simulated time at the start of the failing sub-step, s.
+        t_s: f64,
+        /// What the model reported.
+        source: DynamicsError,
+    },
+    /// The state became NaN or infinite at simulated time `t_s`.
+    NonFiniteState {
+        /// Simulated time at the end of the failing sub-step, s.
+        t_s: f64,
+    },
+    /// The user model returned a NaN or infinite force at `t_s`.
+    NonFiniteUserForce {
+        /// Simulated time of the request, s.
+        t_s: f64,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidConfig(m) => write!(f, "simulator configuration: {m}"),
+            Self::Model { t_s, source } => write!(f, "plant model failed at t = {t_s:.6} s: {source}"),
+            Self::NonFiniteState { t_s } => {
+                write!(f, "plant state became NaN or infinite at t = {t_s:.6} s")
+            }
+            Self::NonFiniteUserForce { t_s } => {
+                write!(f, "user model returned a NaN or infinite force at t = {t_s:.6} s")
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimError {}

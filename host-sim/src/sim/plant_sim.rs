@@ -1,0 +1,1030 @@
+//! [`PlantSim`]: the full model (6.3.4)-(6.3.5) under a zero-order-held duty
+//! cycle, with joint stops and device-level sensors.
+//!
+//! # Integration step
+//!
+//! The state s = [θ, θ̇, q_s, q̇_s] (12, f64) is advanced with the classical
+//! fixed-step RK4 in `substeps` equal sub-steps per control period. The
+//! fastest dynamics of the plant with the default parameters are
+//!
+//! * the sensor mass on its spring, √(k_s/m_s) = √(4·10⁴/0.02) = 1414 rad/s,
+//!   coupled with the platform: the linearisation (6.3.8) at the home
+//!   position X = Y = 0, Z = 0.091 m has its fastest eigenvalues at
+//!   |λ| = 1440-1450 rad/s (−751 ± 1234i, −763 ± 1221i, ζ ≈ 0.5 from c_s);
+//! * the smoothed dry friction, whose slope at θ̇ = 0 (n c/ω_s = 0.79
+//!   N·m·s/rad) on the joint inertia (M_θθ ≈ 1.4·10⁻³ kg·m²) gives real
+//!   poles at −460 to −794 s⁻¹;
+//! * the joint stops below, √(k_stop/M_θθ) ≈ 590 rad/s by design.
+//!
+//! The rule is h·|λ|_max ≤ 0.2: RK4's stability limit on the real axis is
+//! 2.78 and its local error ~ (h|λ|)⁵/120, i.e. ≤ 3·10⁻⁶ of the fast mode's
+//! amplitude per step at 0.2. That rule alone would allow h = 140 µs
+//! (8 sub-steps at 1 kHz); we take h = 20 µs (50 sub-steps, h|λ|_max = 0.029)
+//! because the joint-stop contact and the user force held over each
+//! sub-step are only first-order accurate, and because 1e-9 m agreement
+//! of the trajectories under step halving is required: the test
+//! `halving_the_step_converges` checks it over 0.2 s, and
+//! `step_resolves_the_fastest_mode` re-reads |λ|_max from the linearisation.
+//!
+//! # Inputs
+//!
+//! The control output is a duty cycle per motor, `[i16; 3]` in ±10000
+//! (= ±100.00 %); the applied voltage U = duty/10000 × supply_v is held
+//! constant over the period (zero-order hold). Values outside ±10000 are
+//! clamped (that is the supply saturation) and counted
+//! ([`PlantSim::clamped_duty_count`]); [`PlantSim::step_voltage`] holds exact
+//! voltages instead (an ideal amplifier, without the 1.2 mV duty
+//! resolution). The user's force on the sensor mass is
+//! requested from a [`User`] at the start of every sub-step and held over
+//! the sub-step.
+
+use delta_core::jacobian::jacobian;
+use delta_core::kinematics::forward_kinematics;
+use delta_core::nalgebra::Vector3;
+use delta_core::plant::{join, split, Plant, State, STATES};
+
+use super::users::User;
+use super::SimError;
+
+/// Duty-cycle full scale: ±10000 = ±100.00 % of the supply voltage.
+pub const DUTY_FULL_SCALE: i16 = 10_000;
+
+/// Mechanical end stops of the actuated joints (the same on the three legs).
+///
+/// θ is measured from the base normal (+Z), positive when the lower link
+/// tilts outwards; gravity (−Z) drives θ up (the platform sinks towards the
+/// base plane). Defaults:
+///
+/// * `low_rad` = 0.0: the lower link points straight up along +Z (platform at
+///   Z ≈ 0.149 m with all three there). Beyond it the elbows would fold
+///   inwards over the base; the home position X = Y = 0, Z = 0.091 m has
+///   θ = 0.979 rad on every leg, well inside.
+/// * `high_rad` = 1.45 rad (83°): the link nearly horizontal, in the base
+///   plane (the elbow 7.5 mm above it), where the platform rests at
+///   Z ≈ 0.048 m with the three links on their stops. This is where the
+///   platform falls with the motors off, and the stop that the homing
+///   procedure drives the arms against to find the encoders' reference.
+/// * `stiffness_nm_rad` = 500 N·m/rad: the full stall torque α·12 V = 0.38
+///   N·m pushes 0.76 mrad (0.05 mm at the elbow) into the stop; on the joint
+///   inertia (M_θθ ≈ 1.4·10⁻³ kg·m² at home) the contact mode is
+///   √(500/1.4·10⁻³) ≈ 590 rad/s, below the 1440 rad/s sensor mode, so it
+///   does not shorten the step.
+/// * `damping_nm_s_rad` = 0.8 N·m·s/rad: ζ ≈ 0.5 on that mode.
+///
+/// The contact is unilateral (Hunt–Crossley-like clipping): the stop only
+/// pushes, τ = max(0, k δ − b θ̇) at the low stop with δ = θ_low − θ > 0, and
+/// τ = −max(0, k δ + b θ̇) at the high stop with δ = θ − θ_high > 0, so the
+/// damper never pulls a link that is leaving the stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointStops {
+    /// Lower stop angle, rad.
+    pub low_rad: f64,
+    /// Upper stop angle, rad.
+    pub high_rad: f64,
+    /// Contact stiffness, N·m/rad.
+    pub stiffness_nm_rad: f64,
+    /// Contact damping, N·m·s/rad.
+    pub damping_nm_s_rad: f64,
+}
+
+impl Default for JointStops {
+    fn default() -> Self {
+        Self {
+            low_rad: 0.0,
+            high_rad: 1.45,
+            stiffness_nm_rad: 500.0,
+            damping_nm_s_rad: 0.8,
+        }
+    }
+}
+
+impl JointStops {
+    /// Torque of the stops on one joint at angle `theta_rad` and rate
+    /// `theta_dot_rad_s`, N·m (zero inside the range).
+    pub fn torque_nm(&self, theta_rad: f64, theta_dot_rad_s: f64) -> f64 {
+        if theta_rad < self.low_rad {
+            let depth = self.low_rad - theta_rad;
+            (self.stiffness_nm_rad * depth - self.damping_nm_s_rad * theta_dot_rad_s).max(0.0)
+        } else if theta_rad > self.high_rad {
+            let depth = theta_rad - self.high_rad;
+            -(self.stiffness_nm_rad * depth + self.damping_nm_s_rad * theta_dot_rad_s).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn validate(&self) -> Result<(), SimError> {
+        if !(self.low_rad.is_finite() && self.high_rad.is_finite() && self.low_rad < self.high_rad) {
+            return Err(SimError::InvalidConfig(format!(
+                "joint stops: need finite low_rad < high_rad, got {} and {}",
+                self.low_rad, self.high_rad
+            )));
+        }
+        for (name, v) in [
+            ("stiffness_nm_rad", self.stiffness_nm_rad),
+            ("damping_nm_s_rad", self.damping_nm_s_rad),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::InvalidConfig(format!(
+                    "joint stops: {name} must be finite and not negative, got {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Everything the simulator needs besides the initial state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Mechanism, motors and force sensor (defaults: Table 3 and the
+    /// project's inferred values, see `delta_core`).
+    pub plant: Plant<f64>,
+    /// Control rate, Hz (1000: the dissertation's 1 kHz, sections 2 and 7.1).
+    pub control_rate_hz: f64,
+    /// RK4 sub-steps per control period (50: h = 20 µs at 1 kHz, see the
+    /// module documentation).
+    pub substeps: u32,
+    /// Mechanical joint stops.
+    pub stops: JointStops,
+    /// Encoder counts per MOTOR revolution: 512 lines × 4 (quadrature
+    /// decoding) = 2048 (section 8: 512-line encoders on the rotors, before
+    /// the 6.3:1 gearbox).
+    pub encoder_counts_per_motor_rev: u32,
+    /// The joint angles at which the encoders read 0, rad. `None` (default):
+    /// the angles at power-up, i.e. the initial state; incremental encoders
+    /// read 0 wherever the arms are when the device is switched on, so the
+    /// controller must home.
+    pub encoder_reference_rad: Option<[f64; 3]>,
+    /// Seed of the force-sensor noise.
+    pub seed: u64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            plant: Plant::default(),
+            control_rate_hz: 1000.0,
+            substeps: 50,
+            stops: JointStops::default(),
+            encoder_counts_per_motor_rev: 2048,
+            encoder_reference_rad: None,
+            seed: 0,
+        }
+    }
+}
+
+impl SimConfig {
+    /// Checks every field. Called by [`PlantSim::new`].
+    pub fn validate(&self) -> Result<(), SimError> {
+        let p = &self.plant;
+        p.model
+            .validate()
+            .map_err(|e| SimError::InvalidConfig(e.to_string()))?;
+        p.motor
+            .validate()
+            .map_err(|e| SimError::InvalidConfig(e.to_string()))?;
+        let s = &p.sensor;
+        for (name, v) in [
+            ("sensor mass_kg", s.mass_kg),
+            ("sensor stiffness_n_m", s.stiffness_n_m),
+            ("sensor resolution_n", s.resolution_n),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SimError::InvalidConfig(format!(
+                    "{name} must be positive and finite, got {v}"
+                )));
+            }
+        }
+        for (name, v) in [
+            ("sensor damping_n_s_m", s.damping_n_s_m),
+            ("sensor noise_std_n", s.noise_std_n),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::InvalidConfig(format!(
+                    "{name} must be finite and not negative, got {v}"
+                )));
+            }
+        }
+        if !(self.control_rate_hz.is_finite() && self.control_rate_hz > 0.0) {
+            return Err(SimError::InvalidConfig(format!(
+                "control_rate_hz must be positive and finite, got {}",
+                self.control_rate_hz
+            )));
+        }
+        if self.substeps == 0 {
+            return Err(SimError::InvalidConfig("substeps must be at least 1".into()));
+        }
+        if self.encoder_counts_per_motor_rev == 0 {
+            return Err(SimError::InvalidConfig(
+                "encoder_counts_per_motor_rev must be at least 1".into(),
+            ));
+        }
+        if let Some(r) = self.encoder_reference_rad {
+            if !r.iter().all(|v| v.is_finite()) {
+                return Err(SimError::InvalidConfig(
+                    "encoder_reference_rad must be finite".into(),
+                ));
+            }
+        }
+        self.stops.validate()
+    }
+
+    /// The integration step h = 1/(control_rate_hz · substeps), s.
+    pub fn step_s(&self) -> f64 {
+        1.0 / self.substep_rate_hz()
+    }
+
+    fn substep_rate_hz(&self) -> f64 {
+        self.control_rate_hz * f64::from(self.substeps)
+    }
+}
+
+/// What the device's firmware reads after a control period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SensorFrame {
+    /// Quadrature counts of the three motor encoders relative to the
+    /// reference angle: floor(n (θ − θ_ref) · counts_per_rev / 2π).
+    pub encoder_counts: [i32; 3],
+    /// Force ADC output per axis; the force is counts × resolution_n, N.
+    /// Saturates at the i16 range.
+    pub force_counts: [i16; 3],
+}
+
+impl SensorFrame {
+    /// The force these counts stand for, counts × `resolution_n`, N.
+    pub fn force_n(&self, resolution_n: f64) -> Vector3<f64> {
+        Vector3::new(
+            f64::from(self.force_counts[0]),
+            f64::from(self.force_counts[1]),
+            f64::from(self.force_counts[2]),
+        ) * resolution_n
+    }
+}
+
+/// Ground truth of the simulated plant (what no device sensor gives).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// Actuated joint angles θ, rad.
+    pub theta_rad: Vector3<f64>,
+    /// Joint rates θ̇, rad/s.
+    pub theta_dot_rad_s: Vector3<f64>,
+    /// Platform position x, m.
+    pub x_m: Vector3<f64>,
+    /// Platform velocity ẋ, m/s.
+    pub x_dot_m_s: Vector3<f64>,
+    /// Sensor mass (handle) position q_s, m.
+    pub q_s_m: Vector3<f64>,
+    /// Sensor mass velocity q̇_s, m/s.
+    pub q_s_dot_m_s: Vector3<f64>,
+    /// Ideal sensor reading k_s (q_s − x) before the ADC, N (6.2.7)-(6.2.9).
+    pub measured_force_n: Vector3<f64>,
+    /// The user's force on the sensor mass during the last sub-step, N.
+    pub user_force_n: Vector3<f64>,
+    /// Motor voltages applied during the last control period, V.
+    pub voltage_v: Vector3<f64>,
+    /// Joint-stop torques at this state, N·m (zero inside the range).
+    pub stop_torque_nm: Vector3<f64>,
+}
+
+/// Seeded Gaussian noise: SplitMix64 (Steele, Lea & Flood 2014) for uniform
+/// bits and the Box–Muller transform for normal deviates. Implemented here,
+/// not taken from a crate, so the sequence of a seed can never change with
+/// a dependency update.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseSource {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl NoiseSource {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self {
+            state: seed,
+            spare: None,
+        }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in (0, 1]: 53 random bits, never 0 (safe for ln).
+    fn uniform_open0(&mut self) -> f64 {
+        ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A standard normal deviate.
+    pub fn standard_normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let u1 = self.uniform_open0();
+        let u2 = self.uniform_open0();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let phi = std::f64::consts::TAU * u2;
+        self.spare = Some(r * phi.sin());
+        r * phi.cos()
+    }
+}
+
+/// The plant simulator. See the module documentation.
+#[derive(Debug, Clone)]
+pub struct PlantSim {
+    config: SimConfig,
+    state: State<f64>,
+    /// Sub-steps taken since power-up (time = this / substep rate).
+    substep_index: u64,
+    ticks: u64,
+    voltage_v: Vector3<f64>,
+    user_force_n: Vector3<f64>,
+    encoder_reference_rad: Vector3<f64>,
+    clamped_duty_count: u64,
+    noise: NoiseSource,
+    frame: SensorFrame,
+    truth: Truth,
+}
+
+impl PlantSim {
+    /// A simulator at `initial_state` ([θ, θ̇, q_s, q̇_s]), powered up at
+    /// t = 0 with zero voltage and no user force.
+    pub fn new(config: SimConfig, initial_state: State<f64>) -> Result<Self, SimError> {
+        config.validate()?;
+        if !initial_state.iter().all(|v| v.is_finite()) {
+            return Err(SimError::InvalidConfig("initial state must be finite".into()));
+        }
+        let [theta, ..] = split(&initial_state);
+        let reference = config.encoder_reference_rad.map(Vector3::from).unwrap_or(theta);
+        let zero = Vector3::zeros();
+        let mut sim = Self {
+            config,
+            state: initial_state,
+            substep_index: 0,
+            ticks: 0,
+            voltage_v: zero,
+            user_force_n: zero,
+            encoder_reference_rad: reference,
+            clamped_duty_count: 0,
+            noise: NoiseSource::new(config.seed),
+            frame: SensorFrame {
+                encoder_counts: [0; 3],
+                force_counts: [0; 3],
+            },
+            truth: Truth {
+                t_s: 0.0,
+                theta_rad: theta,
+                theta_dot_rad_s: zero,
+                x_m: zero,
+                x_dot_m_s: zero,
+                q_s_m: zero,
+                q_s_dot_m_s: zero,
+                measured_force_n: zero,
+                user_force_n: zero,
+                voltage_v: zero,
+                stop_torque_nm: zero,
+            },
+        };
+        sim.truth = sim.truth_at(&initial_state, 0.0)?;
+        sim.sample_sensors();
+        Ok(sim)
+    }
+
+    /// A simulator at rest at platform position `x_m` with the sensor
+    /// unloaded, and the voltages that hold it there against gravity, G/α
+    /// ([`Plant::rest_state`]), V.
+    pub fn at_rest(config: SimConfig, x_m: &Vector3<f64>) -> Result<(Self, Vector3<f64>), SimError> {
+        config.validate()?;
+        let (state, hold_v) = config
+            .plant
+            .rest_state(x_m)
+            .map_err(|source| SimError::Model { t_s: 0.0, source })?;
+        Ok((Self::new(config, state)?, hold_v))
+    }
+
+    /// The duty cycle that best represents voltages `u_v` (rounded to the
+    /// nearest count, clamped to ±10000, NaN → 0).
+    pub fn duty_for_voltage(&self, u_v: &Vector3<f64>) -> [i16; 3] {
+        let supply = self.config.plant.motor.supply_v;
+        let full = f64::from(DUTY_FULL_SCALE);
+        // `as` saturates and maps NaN to 0; the clamp keeps ±10000.
+        u_v.map(|u| ((u / supply * full).round().clamp(-full, full)) as i16)
+            .into()
+    }
+
+    /// Advances one control period with duty cycles `duty` (±10000 = ±100 %
+    /// of the supply) held constant, asking `user` for its force at the start
+    /// of every sub-step. Out-of-range duties are clamped and counted. On an
+    /// error the simulator is left as it was before the call.
+    pub fn step<U: User + ?Sized>(&mut self, duty: [i16; 3], user: &mut U) -> Result<(), SimError> {
+        let mut clamped = 0u64;
+        let supply = self.config.plant.motor.supply_v;
+        let mut u_v = Vector3::zeros();
+        for (k, d) in duty.iter().enumerate() {
+            let c = (*d).clamp(-DUTY_FULL_SCALE, DUTY_FULL_SCALE);
+            if c != *d {
+                clamped += 1;
+            }
+            u_v[k] = f64::from(c) / f64::from(DUTY_FULL_SCALE) * supply;
+        }
+        self.advance(u_v, clamped, user)
+    }
+
+    /// Like [`PlantSim::step`] with the voltages `u_v` themselves held over
+    /// the period, without the 1.2 mV resolution of the duty cycle: an ideal
+    /// amplifier, for analyses and for separating the duty quantisation from
+    /// the plant. Voltages beyond ±supply are saturated and NaN becomes 0 V
+    /// ([`delta_core::motor::MotorParams::saturate_v`]); both are counted in
+    /// [`PlantSim::clamped_duty_count`].
+    pub fn step_voltage<U: User + ?Sized>(
+        &mut self,
+        u_v: &Vector3<f64>,
+        user: &mut U,
+    ) -> Result<(), SimError> {
+        let motor = &self.config.plant.motor;
+        let sat = u_v.map(|u| motor.saturate_v(u));
+        let clamped = sat.iter().zip(u_v.iter()).filter(|(a, b)| a != b).count() as u64;
+        self.advance(sat, clamped, user)
+    }
+
+    fn advance<U: User + ?Sized>(
+        &mut self,
+        u_v: Vector3<f64>,
+        clamped: u64,
+        user: &mut U,
+    ) -> Result<(), SimError> {
+        let h = self.config.step_s();
+        let rate = self.config.substep_rate_hz();
+        let mut s = self.state;
+        let mut index = self.substep_index;
+        let mut f_user = self.user_force_n;
+        for _ in 0..self.config.substeps {
+            let t = index as f64 / rate;
+            let mut truth = self.truth_at(&s, t)?;
+            truth.voltage_v = u_v;
+            truth.user_force_n = f_user;
+            f_user = user.force_n(t, &truth);
+            if !f_user.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFiniteUserForce { t_s: t });
+            }
+            s = self.rk4(&s, &u_v, &f_user, h, t)?;
+            index += 1;
+            if !s.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFiniteState {
+                    t_s: index as f64 / rate,
+                });
+            }
+        }
+        let t_end = index as f64 / rate;
+        let mut truth = self.truth_at(&s, t_end)?;
+        truth.voltage_v = u_v;
+        truth.user_force_n = f_user;
+        self.state = s;
+        self.substep_index = index;
+        self.ticks += 1;
+        self.voltage_v = u_v;
+        self.user_force_n = f_user;
+        self.clamped_duty_count += clamped;
+        self.truth = truth;
+        self.sample_sensors();
+        Ok(())
+    }
+
+    /// The sensor readings after the last control period (sampled at its
+    /// end; the noise is drawn once per period).
+    pub fn sensors(&self) -> SensorFrame {
+        self.frame
+    }
+
+    /// The ground truth at the end of the last control period.
+    pub fn truth(&self) -> Truth {
+        self.truth
+    }
+
+    /// The full state [θ, θ̇, q_s, q̇_s].
+    pub fn state(&self) -> State<f64> {
+        self.state
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// Control periods simulated since power-up.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.substep_index as f64 / self.config.substep_rate_hz()
+    }
+
+    /// How many duty components were out of ±10000 and clamped so far.
+    pub fn clamped_duty_count(&self) -> u64 {
+        self.clamped_duty_count
+    }
+
+    /// Encoder counts per radian of the joint: n · counts_per_rev / 2π.
+    pub fn encoder_counts_per_joint_rad(&self) -> f64 {
+        self.config.plant.motor.gear_ratio * f64::from(self.config.encoder_counts_per_motor_rev)
+            / std::f64::consts::TAU
+    }
+
+    /// The joint angles at which the encoders read 0, rad.
+    pub fn encoder_reference_rad(&self) -> Vector3<f64> {
+        self.encoder_reference_rad
+    }
+
+    /// ṡ with the joint stops: the stop torques enter (6.3.4) beside the
+    /// motor torques, so θ̈ gains M(θ)⁻¹ τ_stop (the equation is linear in
+    /// the torque). Plant simulation.
+    fn derivative(
+        &self,
+        s: &State<f64>,
+        u_v: &Vector3<f64>,
+        f_n: &Vector3<f64>,
+        t: f64,
+    ) -> Result<State<f64>, SimError> {
+        let model_err = |source| SimError::Model { t_s: t, source };
+        let mut ds = self.config.plant.rhs(s, u_v, f_n).map_err(model_err)?;
+        let [theta, theta_dot, ..] = split(s);
+        let tau = self.stop_torques(&theta, &theta_dot);
+        if tau != Vector3::zeros() {
+            let m = self.config.plant.model.mass_matrix(&theta).map_err(model_err)?;
+            let acc = m
+                .cholesky()
+                .ok_or(SimError::Model {
+                    t_s: t,
+                    source: delta_core::dynamics::DynamicsError::SingularMassMatrix,
+                })?
+                .solve(&tau);
+            for k in 0..3 {
+                ds[3 + k] += acc[k];
+            }
+        }
+        Ok(ds)
+    }
+
+    /// One classical RK4 step of length `h` from `s` at time `t`.
+    fn rk4(
+        &self,
+        s: &State<f64>,
+        u_v: &Vector3<f64>,
+        f_n: &Vector3<f64>,
+        h: f64,
+        t: f64,
+    ) -> Result<State<f64>, SimError> {
+        let k1 = self.derivative(s, u_v, f_n, t)?;
+        let k2 = self.derivative(&(s + k1 * (0.5 * h)), u_v, f_n, t)?;
+        let k3 = self.derivative(&(s + k2 * (0.5 * h)), u_v, f_n, t)?;
+        let k4 = self.derivative(&(s + k3 * h), u_v, f_n, t)?;
+        let mut next: State<f64> = *s;
+        for i in 0..STATES {
+            next[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        Ok(next)
+    }
+
+    fn stop_torques(&self, theta: &Vector3<f64>, theta_dot: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::from_fn(|k, _| self.config.stops.torque_nm(theta[k], theta_dot[k]))
+    }
+
+    /// Kinematic truth at state `s` (one FK, one Jacobian).
+    fn truth_at(&self, s: &State<f64>, t: f64) -> Result<Truth, SimError> {
+        let model_err = |source: delta_core::KinematicsError| SimError::Model {
+            t_s: t,
+            source: source.into(),
+        };
+        let [theta, theta_dot, qs, qs_dot] = split(s);
+        let g = &self.config.plant.model.geometry;
+        let x = forward_kinematics(g, &theta).map_err(model_err)?;
+        let j = jacobian(g, &x, &theta).map_err(model_err)?;
+        Ok(Truth {
+            t_s: t,
+            theta_rad: theta,
+            theta_dot_rad_s: theta_dot,
+            x_m: x,
+            x_dot_m_s: j * theta_dot,
+            q_s_m: qs,
+            q_s_dot_m_s: qs_dot,
+            measured_force_n: self.config.plant.sensor.measured_force_n(&qs, &x),
+            user_force_n: self.user_force_n,
+            voltage_v: self.voltage_v,
+            stop_torque_nm: self.stop_torques(&theta, &theta_dot),
+        })
+    }
+
+    /// Encoders from the true angles, force ADC from the ideal reading plus
+    /// one Gaussian draw per axis.
+    fn sample_sensors(&mut self) {
+        let per_rad = self.encoder_counts_per_joint_rad();
+        let theta = self.truth.theta_rad;
+        let mut enc = [0i32; 3];
+        for (k, e) in enc.iter_mut().enumerate() {
+            // `as` saturates at the i32 range (and maps NaN to 0).
+            *e = ((theta[k] - self.encoder_reference_rad[k]) * per_rad).floor() as i32;
+        }
+        let sensor = &self.config.plant.sensor;
+        let mut force = [0i16; 3];
+        for (k, c) in force.iter_mut().enumerate() {
+            let noisy = self.truth.measured_force_n[k] + sensor.noise_std_n * self.noise.standard_normal();
+            // `as` saturates at the i16 range.
+            *c = (noisy / sensor.resolution_n).round() as i16;
+        }
+        self.frame = SensorFrame {
+            encoder_counts: enc,
+            force_counts: force,
+        };
+    }
+}
+
+/// Builds a state from its four parts (re-export of [`join`] for callers
+/// that only import this module).
+pub fn state_from_parts(
+    theta_rad: &Vector3<f64>,
+    theta_dot_rad_s: &Vector3<f64>,
+    q_s_m: &Vector3<f64>,
+    q_s_dot_m_s: &Vector3<f64>,
+) -> State<f64> {
+    join([theta_rad, theta_dot_rad_s, q_s_m, q_s_dot_m_s])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::users::{CircleWithStrokes, NoUser, ScriptedPush, SetPointPath, SECTION_7_1_START_M};
+
+    fn home() -> Vector3<f64> {
+        Vector3::from(SECTION_7_1_START_M)
+    }
+
+    fn resting(config: SimConfig) -> (PlantSim, [i16; 3]) {
+        let (sim, hold_v) = PlantSim::at_rest(config, &home()).expect("home is reachable");
+        let duty = sim.duty_for_voltage(&hold_v);
+        (sim, duty)
+    }
+
+    /// A user that returns NaN from `from_s` on.
+    struct NanUser {
+        from_s: f64,
+    }
+
+    impl User for NanUser {
+        fn force_n(&mut self, t_s: f64, _truth: &Truth) -> Vector3<f64> {
+            if t_s >= self.from_s {
+                Vector3::new(f64::NAN, 0.0, 0.0)
+            } else {
+                Vector3::zeros()
+            }
+        }
+    }
+
+    #[test]
+    fn step_resolves_the_fastest_mode() {
+        let config = SimConfig::default();
+        let p = config.plant;
+        let (s0, u0) = p.rest_state(&home()).unwrap();
+        let (a, _, _, _) = p.linearise(&s0, &u0, &Vector3::zeros()).unwrap();
+        let fastest = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max);
+        println!("|λ|max = {fastest:.1} rad/s, h = {:.2e} s", config.step_s());
+        assert!(fastest > 1400.0 && fastest < 1500.0, "{fastest}");
+        assert!(fastest * config.step_s() <= 0.2);
+        assert_eq!(config.step_s(), 20e-6);
+        // The stop contact mode is slower than the sensor mode.
+        let m = p.model.mass_matrix(&s0.fixed_rows::<3>(0).into()).unwrap();
+        assert!((config.stops.stiffness_nm_rad / m[(0, 0)]).sqrt() < fastest);
+    }
+
+    #[test]
+    fn rest_with_holding_voltage_stays_put() {
+        let (mut sim, duty) = resting(SimConfig::default());
+        let x0 = sim.truth().x_m;
+        assert!((x0 - home()).norm() < 1e-12);
+        for _ in 0..1000 {
+            sim.step(duty, &mut NoUser).unwrap();
+        }
+        let drift_duty = (sim.truth().x_m - x0).norm();
+        assert_eq!(sim.ticks(), 1000);
+        assert!((sim.time_s() - 1.0).abs() < 1e-15);
+        assert_eq!(sim.clamped_duty_count(), 0);
+        // The exact holding voltage G/α: the platform stays put.
+        let (mut sim, hold_v) = PlantSim::at_rest(SimConfig::default(), &home()).unwrap();
+        for _ in 0..1000 {
+            sim.step_voltage(&hold_v, &mut NoUser).unwrap();
+        }
+        let drift = (sim.truth().x_m - x0).norm();
+        println!("drift over 1 s: {drift:.3e} m at G/α = {hold_v:?}, {drift_duty:.3e} m at duty {duty:?}");
+        assert!(drift < 1e-6, "{drift}");
+        // Through the duty cycle the holding voltage is rounded to 1.2 mV
+        // (up to 19 µN·m of torque error against the 0.79 N·m·s/rad friction
+        // slope), so a slow creep of a few µm per second remains.
+        assert!(drift_duty < 5e-6, "{drift_duty}");
+        assert_eq!(sim.clamped_duty_count(), 0);
+    }
+
+    #[test]
+    fn free_fall_hits_the_stop_without_nan() {
+        let (mut sim, _) = resting(SimConfig::default());
+        let z0 = sim.truth().x_m.z;
+        let mut z_prev = z0;
+        let mut touched_at = None;
+        for k in 0..1500 {
+            sim.step([0; 3], &mut NoUser).unwrap();
+            let t = sim.truth();
+            assert!(t.x_m.iter().chain(t.theta_rad.iter()).all(|v| v.is_finite()));
+            if k < 100 {
+                assert!(t.x_m.z < z_prev, "Z must decrease at first");
+            }
+            z_prev = t.x_m.z;
+            if touched_at.is_none() && t.stop_torque_nm.norm() > 0.0 {
+                touched_at = Some(t.t_s);
+            }
+        }
+        let t = sim.truth();
+        println!(
+            "stop reached at {touched_at:?} s; final θ {:?}, Z {:.4} m",
+            t.theta_rad, t.x_m.z
+        );
+        assert!(touched_at.is_some(), "never reached the stop");
+        let high = sim.config().stops.high_rad;
+        for k in 0..3 {
+            // Resting on the high stop: a little penetration under gravity, no more.
+            assert!(
+                t.theta_rad[k] > high && t.theta_rad[k] < high + 0.01,
+                "{}",
+                t.theta_rad[k]
+            );
+            assert!(t.theta_dot_rad_s[k].abs() < 1e-3);
+        }
+        assert!(t.x_m.z < z0 - 0.03);
+        assert!(t.stop_torque_nm.iter().all(|v| *v < 0.0));
+    }
+
+    #[test]
+    fn encoder_counts_follow_the_quantised_formula() {
+        let (mut sim, duty) = resting(SimConfig::default());
+        // Power-up: the encoders read 0 wherever the arms are.
+        assert_eq!(sim.sensors().encoder_counts, [0; 3]);
+        let reference = sim.encoder_reference_rad();
+        assert_eq!(reference, sim.truth().theta_rad);
+        let per_rad = 6.3 * 2048.0 / std::f64::consts::TAU;
+        assert_eq!(sim.encoder_counts_per_joint_rad(), per_rad);
+        let mut push = ScriptedPush::section_7_1();
+        let mut seen_negative = false;
+        for _ in 0..300 {
+            sim.step(duty, &mut push).unwrap();
+            let th = sim.truth().theta_rad;
+            let c = sim.sensors().encoder_counts;
+            for k in 0..3 {
+                let expected = ((th[k] - reference[k]) * per_rad).floor() as i32;
+                assert_eq!(c[k], expected);
+                seen_negative |= c[k] < 0;
+            }
+        }
+        // The push moves the arms by many counts.
+        let c = sim.sensors().encoder_counts;
+        assert!(c.iter().any(|v| v.abs() > 50), "{c:?}");
+        println!("counts after 0.3 s of the 7.1 push: {c:?} (negative seen: {seen_negative})");
+
+        // A configured reference (e.g. the high stop after homing).
+        let config = SimConfig {
+            encoder_reference_rad: Some([1.45; 3]),
+            ..SimConfig::default()
+        };
+        let (sim, _) = resting(config);
+        let th = sim.truth().theta_rad;
+        let expected = ((th[0] - 1.45) * per_rad).floor() as i32;
+        assert_eq!(sim.sensors().encoder_counts, [expected; 3]);
+        assert!(expected < -400, "{expected}");
+    }
+
+    #[test]
+    fn halving_the_step_converges() {
+        let run = |substeps: u32| {
+            let (mut sim, duty) = resting(SimConfig {
+                substeps,
+                ..SimConfig::default()
+            });
+            let mut push = ScriptedPush {
+                // All three components on within the window, at tick boundaries.
+                on_time_s: Vector3::new(0.1, 0.05, 0.0),
+                ..ScriptedPush::section_7_1()
+            };
+            let mut xs = Vec::new();
+            for _ in 0..200 {
+                sim.step(duty, &mut push).unwrap();
+                xs.push(sim.truth().x_m);
+            }
+            xs
+        };
+        let coarse = run(50);
+        let fine = run(100);
+        let worst = coarse
+            .iter()
+            .zip(&fine)
+            .map(|(a, b)| (a - b).amax())
+            .fold(0.0, f64::max);
+        let travel = (coarse[199] - coarse[0]).norm();
+        println!("max |Δx| under step halving over 0.2 s: {worst:.2e} m (travel {travel:.2e} m)");
+        assert!(worst < 1e-9, "{worst}");
+        assert!(travel > 1e-3, "the trajectory must actually move: {travel}");
+    }
+
+    #[test]
+    fn noise_is_seeded_and_reproducible() {
+        let frames = |seed: u64| {
+            let (mut sim, duty) = resting(SimConfig {
+                seed,
+                ..SimConfig::default()
+            });
+            (0..2000)
+                .map(|_| {
+                    sim.step(duty, &mut NoUser).unwrap();
+                    sim.sensors().force_counts
+                })
+                .collect::<Vec<_>>()
+        };
+        let a = frames(7);
+        assert_eq!(a, frames(7));
+        assert_ne!(a, frames(8));
+        // Statistics of the ideal-zero reading: std ≈ noise_std_n = 0.005 N.
+        let res = SensorParams::<f64>::default().resolution_n;
+        let vals: Vec<f64> = a
+            .iter()
+            .flat_map(|c| c.iter().map(|v| f64::from(*v) * res))
+            .collect();
+        let n = vals.len() as f64;
+        let mean = vals.iter().sum::<f64>() / n;
+        let std = (vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        println!("force noise: mean {mean:.2e} N, std {std:.4} N");
+        assert!(mean.abs() < 1e-3, "{mean}");
+        // Rounding to 0.01 N adds res²/12 of variance: √(0.005² + 0.01²/12) = 0.0058.
+        assert!((std - 0.0058).abs() < 0.0008, "{std}");
+    }
+
+    use delta_core::sensor::SensorParams;
+
+    #[test]
+    fn force_adc_quantises_and_saturates() {
+        let config = SimConfig {
+            plant: Plant {
+                sensor: SensorParams {
+                    noise_std_n: 0.0,
+                    ..SensorParams::default()
+                },
+                ..Plant::default()
+            },
+            ..SimConfig::default()
+        };
+        let (rest, _) = config.plant.rest_state(&home()).unwrap();
+        let f = Vector3::new(0.123, -0.456, 1.0);
+        let mut s = rest;
+        for k in 0..3 {
+            s[6 + k] += f[k] / config.plant.sensor.stiffness_n_m;
+        }
+        let sim = PlantSim::new(config, s).unwrap();
+        assert!((sim.truth().measured_force_n - f).norm() < 1e-9);
+        assert_eq!(sim.sensors().force_counts, [12, -46, 100]);
+        assert!((sim.sensors().force_n(0.01) - Vector3::new(0.12, -0.46, 1.0)).norm() < 1e-12);
+        // A finer ADC overflows i16 at 1 N and saturates.
+        let mut fine = config;
+        fine.plant.sensor.resolution_n = 1e-5;
+        let sim = PlantSim::new(fine, s).unwrap();
+        assert_eq!(sim.sensors().force_counts, [12_300, -32_768, 32_767]);
+    }
+
+    #[test]
+    fn out_of_range_duty_is_clamped_and_counted() {
+        let (mut sim, _) = resting(SimConfig::default());
+        sim.step([20_000, i16::MIN, 5_000], &mut NoUser).unwrap();
+        assert_eq!(sim.clamped_duty_count(), 2);
+        assert_eq!(sim.truth().voltage_v, Vector3::new(12.0, -12.0, 6.0));
+        sim.step([10_000, -10_000, 0], &mut NoUser).unwrap();
+        assert_eq!(sim.clamped_duty_count(), 2);
+        assert_eq!(
+            sim.duty_for_voltage(&Vector3::new(30.0, f64::NAN, -6.0)),
+            [10_000, 0, -5_000]
+        );
+        sim.step_voltage(&Vector3::new(13.0, f64::NAN, -3.0), &mut NoUser)
+            .unwrap();
+        assert_eq!(sim.clamped_duty_count(), 4);
+        assert_eq!(sim.truth().voltage_v, Vector3::new(12.0, 0.0, -3.0));
+    }
+
+    #[test]
+    fn same_seed_and_inputs_are_bit_identical() {
+        let run = || {
+            let path = CircleWithStrokes::default();
+            let config = SimConfig {
+                seed: 42,
+                ..SimConfig::default()
+            };
+            let (mut sim, hold) = PlantSim::at_rest(config, &path.start_m()).unwrap();
+            let duty = sim.duty_for_voltage(&hold);
+            let mut hand = path.hand().unwrap();
+            let mut out = Vec::new();
+            for k in 0..300 {
+                // A duty that depends on the readings, as a controller's would.
+                let c = sim.sensors();
+                let d = [
+                    duty[0] + (c.force_counts[2] / 4),
+                    duty[1] - (k % 7) as i16,
+                    duty[2],
+                ];
+                sim.step(d, &mut hand).unwrap();
+                let t = sim.truth();
+                out.push((
+                    c,
+                    t.x_m
+                        .iter()
+                        .chain(t.q_s_m.iter())
+                        .chain(t.user_force_n.iter())
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<_>>(),
+                ));
+            }
+            out
+        };
+        assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn section_9_1_hand_drags_the_passive_platform_around() {
+        let path = CircleWithStrokes::default();
+        let (mut sim, hold) = PlantSim::at_rest(SimConfig::default(), &path.start_m()).unwrap();
+        let duty = sim.duty_for_voltage(&hold);
+        let mut hand = path.hand().unwrap();
+        let mut worst = 0.0f64;
+        let mut z_min = f64::INFINITY;
+        for _ in 0..3000 {
+            sim.step(duty, &mut hand).unwrap();
+            let t = sim.truth();
+            worst = worst.max((t.x_m - path.position_m(t.t_s)).norm());
+            z_min = z_min.min(t.x_m.z);
+        }
+        println!("section 9.1 path, passive device: worst tracking error {worst:.4} m, Z min {z_min:.4} m");
+        // Nothing holds the platform back but its inertia and friction: it follows the hand.
+        assert!(worst < 0.005, "{worst}");
+        assert!(z_min < 0.089, "{z_min}");
+    }
+
+    #[test]
+    fn errors_are_reported_not_panicked() {
+        let bad = |c: SimConfig| PlantSim::at_rest(c, &home()).unwrap_err().to_string();
+        let msg = bad(SimConfig {
+            substeps: 0,
+            ..SimConfig::default()
+        });
+        assert!(msg.contains("substeps"), "{msg}");
+        let msg = bad(SimConfig {
+            control_rate_hz: f64::NAN,
+            ..SimConfig::default()
+        });
+        assert!(msg.contains("control_rate_hz"), "{msg}");
+        let msg = bad(SimConfig {
+            stops: JointStops {
+                low_rad: 2.0,
+                ..JointStops::default()
+            },
+            ..SimConfig::default()
+        });
+        assert!(msg.contains("low_rad"), "{msg}");
+        let mut c = SimConfig::default();
+        c.plant.sensor.resolution_n = 0.0;
+        assert!(bad(c).contains("resolution_n"));
+        let mut nan_state = State::zeros();
+        nan_state[0] = f64::NAN;
+        assert!(PlantSim::new(SimConfig::default(), nan_state).is_err());
+        assert!(PlantSim::at_rest(SimConfig::default(), &Vector3::new(0.0, 0.0, 1.0)).is_err());
+
+        // A user that fails mid-period leaves the simulator untouched.
+        let (mut sim, duty) = resting(SimConfig::default());
+        sim.step(duty, &mut NoUser).unwrap();
+        let before = (sim.state(), sim.ticks(), sim.sensors(), sim.truth());
+        let err = sim.step(duty, &mut NanUser { from_s: 0.0015 }).unwrap_err();
+        assert!(matches!(err, SimError::NonFiniteUserForce { .. }), "{err}");
+        assert_eq!(before, (sim.state(), sim.ticks(), sim.sensors(), sim.truth()));
+    }
+
+    #[test]
+    fn noise_source_is_standard_normal() {
+        let mut n = NoiseSource::new(1);
+        let v: Vec<f64> = (0..100_000).map(|_| n.standard_normal()).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+        assert!(mean.abs() < 0.01 && (var - 1.0).abs() < 0.02, "{mean} {var}");
+        assert!(v.iter().all(|x| x.is_finite()));
+    }
+}
