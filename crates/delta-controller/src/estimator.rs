@@ -1,0 +1,186 @@
+//! State estimation of one tick: encoder counts → θ, filtered θ̇ and θ̈,
+//! forward kinematics x (the root nearest the previous estimate), ẋ = J θ̇,
+//! filtered ẍ, force ADC counts → N. Closed form only: bounded time.
+
+use delta_core::control::Measurement;
+use delta_core::filters::{DerivativeEstimator, FilterError};
+use delta_core::jacobian::jacobian;
+use delta_core::kinematics::forward_kinematics_roots;
+use delta_core::nalgebra::Vector3;
+use delta_core::{Geometry, KinematicsError};
+
+use crate::config::Config;
+
+/// Converts encoder counts to a joint angle: θ = (counts − reference_counts)
+/// · rad_per_count + reference_rad, with a wrapping difference (so a 32-bit
+/// wrap of the counter is harmless). Exact at the reference.
+pub fn counts_to_rad(counts: i32, reference_counts: i32, rad_per_count: f32, reference_rad: f32) -> f32 {
+    let delta = counts.wrapping_sub(reference_counts);
+    (delta as f32) * rad_per_count + reference_rad
+}
+
+/// One tick's estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// θ, θ̇, x, ẋ, ẍ, F (x, ẋ, ẍ are the last valid values when
+    /// `kinematics` is an error or was not computed).
+    pub measurement: Measurement<f32>,
+    /// θ̈: filtered joint accelerations, rad/s².
+    pub theta_ddot_rad_s2: Vector3<f32>,
+    /// |counts − previous tick's counts| per joint (0 on the first tick):
+    /// raw, unfiltered, for glitch detection.
+    pub count_step: [u32; 3],
+    /// The outcome of the forward kinematics and the Jacobian (`Ok` too
+    /// when they were not requested).
+    pub kinematics: Result<(), KinematicsError>,
+}
+
+/// The tick's estimator (fixed size, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimator {
+    geometry: Geometry<f32>,
+    rad_per_count: f32,
+    reference_counts: [i32; 3],
+    reference_rad: [f32; 3],
+    force_n_per_count: f32,
+    force_zero_counts: [i16; 3],
+    theta_filters: [DerivativeEstimator<f32>; 3],
+    x_filters: [DerivativeEstimator<f32>; 3],
+    previous_x_m: Option<Vector3<f32>>,
+    previous_counts: Option<[i32; 3]>,
+    last: Measurement<f32>,
+}
+
+impl Estimator {
+    /// An estimator for `config`, referenced so that zero counts are 0 rad.
+    pub fn new(config: &Config) -> Result<Self, FilterError> {
+        let d = DerivativeEstimator::new(config.derivative_cutoff_rad_s, config.tick_rate_hz)?;
+        Ok(Self {
+            geometry: config.model.geometry,
+            rad_per_count: config.rad_per_count(),
+            reference_counts: [0; 3],
+            reference_rad: [0.0; 3],
+            force_n_per_count: config.force_n_per_count,
+            force_zero_counts: config.force_zero_counts,
+            theta_filters: [d; 3],
+            x_filters: [d; 3],
+            previous_x_m: None,
+            previous_counts: None,
+            last: Measurement::at_rest(Vector3::zeros(), Vector3::zeros()),
+        })
+    }
+
+    /// References the encoders: `counts` is at `theta_rad` from now on.
+    /// Clears the filters (the next sample starts them at rest).
+    pub fn set_reference(&mut self, counts: [i32; 3], theta_rad: [f32; 3]) {
+        self.reference_counts = counts;
+        self.reference_rad = theta_rad;
+        self.reset();
+    }
+
+    /// Clears the filters and the previous position.
+    pub fn reset(&mut self) {
+        for f in self.theta_filters.iter_mut().chain(self.x_filters.iter_mut()) {
+            f.reset();
+        }
+        self.previous_x_m = None;
+    }
+
+    /// Joint angles of `counts`, rad.
+    pub fn theta_rad(&self, counts: [i32; 3]) -> [f32; 3] {
+        let mut out = [0.0; 3];
+        for (((o, c), r), a) in out
+            .iter_mut()
+            .zip(counts)
+            .zip(self.reference_counts)
+            .zip(self.reference_rad)
+        {
+            *o = counts_to_rad(c, r, self.rad_per_count, a);
+        }
+        out
+    }
+
+    /// Force of the ADC `counts`, N.
+    pub fn force_n(&self, counts: [i16; 3]) -> Vector3<f32> {
+        let mut f = Vector3::zeros();
+        for ((o, c), z) in f.iter_mut().zip(counts).zip(self.force_zero_counts) {
+            *o = (i32::from(c) - i32::from(z)) as f32 * self.force_n_per_count;
+        }
+        f
+    }
+
+    /// The last estimate's measurement.
+    pub fn last(&self) -> &Measurement<f32> {
+        &self.last
+    }
+
+    /// Runs one tick of estimation. With `kinematics` false (encoders not
+    /// referenced yet) only θ, θ̇, θ̈ and F are updated. Control tick.
+    pub fn update(&mut self, encoder_counts: [i32; 3], force_counts: [i16; 3], kinematics: bool) -> Estimate {
+        let theta = Vector3::from(self.theta_rad(encoder_counts));
+        let mut count_step = [0u32; 3];
+        if let Some(prev) = self.previous_counts {
+            for ((d, c), p) in count_step.iter_mut().zip(encoder_counts).zip(prev) {
+                *d = c.wrapping_sub(p).unsigned_abs();
+            }
+        }
+        self.previous_counts = Some(encoder_counts);
+        let mut theta_dot = Vector3::zeros();
+        let mut theta_ddot = Vector3::zeros();
+        for (((f, q), v), a) in self
+            .theta_filters
+            .iter_mut()
+            .zip(theta.iter())
+            .zip(theta_dot.iter_mut())
+            .zip(theta_ddot.iter_mut())
+        {
+            (*v, *a) = f.step(*q);
+        }
+        let mut m = self.last;
+        m.theta_rad = theta;
+        m.theta_dot_rad_s = theta_dot;
+        m.force_n = self.force_n(force_counts);
+        let mut result = Ok(());
+        if kinematics {
+            match self.kinematics(&theta, &theta_dot) {
+                Ok((x, x_dot)) => {
+                    let mut x_ddot = Vector3::zeros();
+                    for ((f, p), a) in self.x_filters.iter_mut().zip(x.iter()).zip(x_ddot.iter_mut()) {
+                        *a = f.step(*p).1;
+                    }
+                    self.previous_x_m = Some(x);
+                    m.x_m = x;
+                    m.x_dot_m_s = x_dot;
+                    m.x_ddot_m_s2 = x_ddot;
+                }
+                Err(e) => result = Err(e),
+            }
+        }
+        self.last = m;
+        Estimate {
+            measurement: m,
+            theta_ddot_rad_s2: theta_ddot,
+            count_step,
+            kinematics: result,
+        }
+    }
+
+    fn kinematics(
+        &self,
+        theta: &Vector3<f32>,
+        theta_dot: &Vector3<f32>,
+    ) -> Result<(Vector3<f32>, Vector3<f32>), KinematicsError> {
+        let [a, b] = forward_kinematics_roots(&self.geometry, theta)?;
+        let x = match self.previous_x_m {
+            Some(p) if (b - p).norm_squared() < (a - p).norm_squared() => b,
+            _ => a,
+        };
+        let j = jacobian(&self.geometry, &x, theta)?;
+        let x_dot = j * theta_dot;
+        if x.iter().chain(x_dot.iter()).all(|v| v.is_finite()) {
+            Ok((x, x_dot))
+        } else {
+            Err(KinematicsError::NonFinite)
+        }
+    }
+}
