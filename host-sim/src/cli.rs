@@ -15,9 +15,10 @@ pub struct Cli {
     /// TOML file overriding parameters (`[geometry]` ...); unknown keys are an error.
     #[arg(long, global = true, value_name = "FILE.toml")]
     pub params: Option<PathBuf>,
-    /// What to do.
+    /// What to do; without a subcommand, the main job: the walls scenario for
+    /// the four strategies, written under runs/latest/.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// Subcommands.
@@ -31,6 +32,8 @@ pub enum Command {
     Jacobian(ThetaArgs),
     /// Workspace volume and global isotropy index by the grid method (3.8, 3.9).
     Workspace(WorkspaceArgs),
+    /// Simulate the device through a scenario; writes samples.csv, summary.json and plots.
+    Run(RunArgs),
     /// Mechanism dynamics of section 4.3 (no motor electrics, as Appendix B).
     #[command(subcommand)]
     Dynamics(DynamicsCommand),
@@ -41,6 +44,39 @@ pub enum Command {
 /// `analyze` arguments (none: the operating point is the dissertation's (0, 0, 0.091) m).
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {}
+
+/// `run` arguments.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Control strategy: impedance, admittance, force, modal, computed-torque, pd-gravity.
+    #[arg(long, value_parser = parse_strategy)]
+    pub strategy: delta_core::control::Strategy,
+    /// Scenario: walls (section 7.1 user forces against the two walls) or circle (section 9.1 hand).
+    #[arg(long, default_value = "walls")]
+    pub scenario: String,
+    /// Recorded duration after activation, s.
+    #[arg(long, default_value_t = 1.5)]
+    pub duration: f64,
+    /// Control rate, Hz.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "runs/latest")]
+    pub out: PathBuf,
+    /// Where the controller runs: in-process (software in the loop).
+    #[arg(long, default_value = "in-process")]
+    pub link: String,
+}
+
+/// Parses a strategy name.
+pub fn parse_strategy(s: &str) -> Result<delta_core::control::Strategy, String> {
+    delta_core::control::Strategy::from_name(s).ok_or_else(|| {
+        format!("unknown strategy '{s}' (expected impedance, admittance, force, modal, computed-torque or pd-gravity)")
+    })
+}
 
 /// `dynamics` subcommands.
 #[derive(Debug, Subcommand)]

@@ -9,12 +9,12 @@ mod analysis;
 mod analyze;
 mod cli;
 mod dynamics_cmd;
+mod link;
 mod params;
-#[allow(dead_code)] // wired into `run` next
 mod plots;
-#[allow(dead_code)]
 mod record;
-#[allow(dead_code)]
+mod run;
+#[allow(dead_code)] // parts are used only by tests and later links
 mod sim;
 
 use std::process::ExitCode;
@@ -34,7 +34,36 @@ pub struct Report {
 
 fn run(cli: &Cli) -> Result<Report, String> {
     let params = params::Params::load(cli.params.as_deref())?;
-    match &cli.command {
+    let Some(command) = &cli.command else {
+        let out = std::path::Path::new("runs/latest");
+        let table = run::main_job(&params, out, 1.5, 1)?;
+        return Ok(Report {
+            json: serde_json::json!({ "out": out.display().to_string() }),
+            text: table,
+        });
+    };
+    match command {
+        Command::Run(a) => {
+            let spec = run::RunSpec {
+                strategy: a.strategy,
+                scenario: a.scenario.clone(),
+                duration_s: a.duration,
+                rate_hz: a.rate_hz,
+                seed: a.seed,
+                out: a.out.clone(),
+                progress: !cli.json,
+            };
+            let r = run::run_one(&spec, &params, &a.link)?;
+            let text = format!(
+                "{}wrote {}/samples.csv, summary.json and plots\n",
+                run::comparison_table(&[(a.strategy, r.summary.clone())]),
+                a.out.display()
+            );
+            Ok(Report {
+                json: r.summary.to_json(),
+                text,
+            })
+        }
         Command::Ik(a) => analysis::ik(&params, a),
         Command::Fk(a) => analysis::fk(&params, a),
         Command::Jacobian(a) => analysis::jacobian(&params, a),

@@ -39,14 +39,25 @@ pub const CSV_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,x_est_m,y_
 fx_meas_n,fy_meas_n,fz_meas_n,fx_ref_n,fy_ref_n,fz_ref_n,fx_user_n,fy_user_n,fz_user_n,\
 u1_v,u2_v,u3_v,theta1_rad,theta2_rad,theta3_rad,state";
 
+/// Shortest round-trip decimal of `v`; scientific notation outside
+/// [1e-4, 1e15) so tiny values stay short. Deterministic.
+pub fn fmt_num(out: &mut String, v: f64) {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        let _ = write!(out, "{v:e}");
+    }
+}
+
 /// Renders the samples as CSV text. Numbers use Rust's shortest round-trip
-/// formatting, so the same samples give byte-identical files.
+/// formatting ([`fmt_num`]), so the same samples give byte-identical files.
 pub fn to_csv(samples: &[Sample]) -> String {
     let mut out = String::with_capacity(samples.len() * 260 + CSV_HEADER.len() + 1);
     out.push_str(CSV_HEADER);
     out.push('\n');
     for s in samples {
-        let _ = write!(out, "{}", s.t_s);
+        fmt_num(&mut out, s.t_s);
         for group in [
             &s.x_m,
             &s.x_ref_m,
@@ -57,8 +68,9 @@ pub fn to_csv(samples: &[Sample]) -> String {
             &s.voltage_v,
             &s.theta_rad,
         ] {
-            for v in group {
-                let _ = write!(out, ",{v}");
+            for &v in group {
+                out.push(',');
+                fmt_num(&mut out, v);
             }
         }
         let _ = writeln!(out, ",{}", s.state);
@@ -97,10 +109,13 @@ pub struct Summary {
     /// RMS of |x − x_ref| for strategies that impose a position reference,
     /// m; `None` for those that do not (impedance, force).
     pub rms_tracking_error_m: Option<f64>,
-    /// Simulated time / wall-clock time.
+    /// Simulated time (homing included) / wall-clock time of the simulation.
     pub real_time_factor: f64,
     /// Simulated duration, s.
     pub duration_s: f64,
+    /// First time the controller was in the `fault` state, s (`None`: never).
+    /// Contact, voltage and tracking metrics cover the ticks before it only.
+    pub fault_time_s: Option<f64>,
 }
 
 /// Averaging window of `steady_contact_force_n`, s.
@@ -113,6 +128,7 @@ pub fn summarise(
     walls: &Walls,
     supply_v: f64,
     has_position_reference: bool,
+    simulated_s: f64,
     wall_time_s: f64,
 ) -> Summary {
     let mut contact_h = None;
@@ -121,7 +137,9 @@ pub fn summarise(
     let mut vmax = 0.0f64;
     let mut saturated = 0usize;
     let mut sq = 0.0;
-    for s in samples {
+    let fault_time_s = samples.iter().find(|s| s.state == "fault").map(|s| s.t_s);
+    let active: Vec<&Sample> = samples.iter().take_while(|s| s.state != "fault").collect();
+    for s in &active {
         let dz = walls.horizontal_z_m - s.x_m[2];
         let dy = s.x_m[1] - walls.vertical_y_m;
         if dz >= 0.0 {
@@ -152,7 +170,7 @@ pub fn summarise(
             .sum::<f64>()
             / tail.len() as f64
     };
-    let n = samples.len().max(1) as f64;
+    let n = active.len().max(1) as f64;
     Summary {
         strategy: strategy.to_string(),
         contact_horizontal_s: contact_h,
@@ -164,11 +182,12 @@ pub fn summarise(
         saturated_time_fraction: saturated as f64 / n,
         rms_tracking_error_m: has_position_reference.then(|| (sq / n).sqrt()),
         real_time_factor: if wall_time_s > 0.0 {
-            duration_s / wall_time_s
+            simulated_s / wall_time_s
         } else {
             f64::INFINITY
         },
         duration_s,
+        fault_time_s,
     }
 }
 
@@ -185,6 +204,7 @@ impl Summary {
             "saturated_time_fraction": self.saturated_time_fraction,
             "rms_tracking_error_m": self.rms_tracking_error_m,
             "real_time_factor": if self.real_time_factor.is_finite() { json!(self.real_time_factor) } else { Value::Null },
+            "fault_time_s": self.fault_time_s,
         })
     }
 }
@@ -220,7 +240,7 @@ mod tests {
             sample(0.2, 0.0858, 0.011, 3.0),
             sample(0.3, 0.0859, 0.0105, 2.0),
         ];
-        let m = summarise("impedance", &s, &walls, 12.0, true, 0.15);
+        let m = summarise("impedance", &s, &walls, 12.0, true, 0.3, 0.15);
         assert_eq!(m.contact_horizontal_s, Some(0.1));
         assert_eq!(m.contact_vertical_s, Some(0.2));
         assert!((m.max_penetration_horizontal_m - 0.0002).abs() < 1e-12);
@@ -232,7 +252,7 @@ mod tests {
         assert!((m.steady_contact_force_n - 0.7).abs() < 1e-12);
         let j = m.to_json();
         assert_eq!(j["contact_time_s"]["horizontal"], json!(0.1));
-        let none = summarise("force", &s[..1], &walls, 12.0, false, 0.0);
+        let none = summarise("force", &s[..1], &walls, 12.0, false, 0.0, 0.0);
         assert_eq!(none.to_json()["contact_time_s"]["vertical"], Value::Null);
         assert_eq!(none.to_json()["rms_tracking_error_m"], Value::Null);
     }

@@ -1,0 +1,159 @@
+//! `host-sim run`: the walls scenario behaves as physics requires, outputs are
+//! complete, and the same seed gives byte-identical CSV.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn host_sim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_host-sim"))
+        .args(args)
+        .output()
+        .expect("host-sim runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("host-sim-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn column(csv: &str, name: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn impedance_walls_stop_the_platform_and_respect_the_supply() {
+    let out = tmp("imp");
+    let o = host_sim(&[
+        "run",
+        "--strategy",
+        "impedance",
+        "--scenario",
+        "walls",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "contact_time_s",
+        "max_penetration_m",
+        "steady_contact_force_n",
+        "max_abs_voltage_v",
+        "saturated_time_fraction",
+        "rms_tracking_error_m",
+        "real_time_factor",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    for png in [
+        "positions.png",
+        "position_vs_reference.png",
+        "force_vs_reference.png",
+        "voltages.png",
+    ] {
+        assert!(std::fs::metadata(out.join(png)).unwrap().len() > 1000, "{png}");
+    }
+    let csv = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    assert!(csv.starts_with("t_s,x_m,y_m,z_m"));
+    // Both walls are reached, in free motion the platform moves (it reaches
+    // the horizontal wall 5 mm below the start in well under the 0.5 s before
+    // the Y force starts).
+    let th = summary["contact_time_s"]["horizontal"]
+        .as_f64()
+        .expect("horizontal contact");
+    let tv = summary["contact_time_s"]["vertical"]
+        .as_f64()
+        .expect("vertical contact");
+    assert!(th > 0.0 && th < 0.5, "{th}");
+    assert!(tv > 0.5 && tv < 1.5, "{tv}");
+    // Penetration consistent with the commanded stiffness: the wall pushes
+    // with α·K = 0.0317 N/V · 8e4 V/m ≈ 2.5 N/mm against 0.7 N (Z) and 0.5 N
+    // (Y): a few tenths of a millimetre, certainly below 1 mm.
+    let ph = summary["max_penetration_m"]["horizontal"].as_f64().unwrap();
+    let pv = summary["max_penetration_m"]["vertical"].as_f64().unwrap();
+    assert!(ph > 0.0 && ph < 1e-3, "{ph}");
+    assert!(pv > 0.0 && pv < 1e-3, "{pv}");
+    // The platform stays at the walls once it has touched them.
+    let z = column(&csv, "z_m");
+    let t = column(&csv, "t_s");
+    for (ti, zi) in t.iter().zip(&z) {
+        if *ti > th + 0.05 {
+            assert!(*zi < 0.0865 && *zi > 0.0850, "t={ti} z={zi}");
+        }
+    }
+    // Voltages never exceed the 12 V supply.
+    for u in ["u1_v", "u2_v", "u3_v"] {
+        assert!(column(&csv, u).iter().all(|v| v.abs() <= 12.0), "{u}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn same_seed_gives_byte_identical_csv() {
+    let (a, b) = (tmp("a"), tmp("b"));
+    for d in [&a, &b] {
+        let o = host_sim(&[
+            "run",
+            "--strategy",
+            "admittance",
+            "--duration",
+            "0.3",
+            "--seed",
+            "7",
+            "--out",
+            d.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let ca = std::fs::read(a.join("samples.csv")).unwrap();
+    let cb = std::fs::read(b.join("samples.csv")).unwrap();
+    assert!(ca == cb, "CSV differs between two runs with the same seed");
+    let c = tmp("c");
+    let o = host_sim(&[
+        "run",
+        "--strategy",
+        "admittance",
+        "--duration",
+        "0.3",
+        "--seed",
+        "8",
+        "--out",
+        c.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success());
+    assert!(
+        std::fs::read(c.join("samples.csv")).unwrap() != ca,
+        "the seed must matter (sensor noise)"
+    );
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn bad_run_arguments_are_one_line_errors() {
+    for args in [
+        &["run", "--strategy", "nope"][..],
+        &["run", "--strategy", "impedance", "--scenario", "moon"],
+        &["run", "--strategy", "impedance", "--duration", "-1"],
+        &["run", "--strategy", "impedance", "--rate-hz", "0"],
+    ] {
+        let o = host_sim(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+}
