@@ -396,7 +396,10 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, String> {
     // 2. Our linearised model, frictionless like (6.3.8) ("forças de atrito
     // nulas"): the smoothed dry friction would otherwise linearise into n·c/ω_s
     // = 0.79 N·m·s/rad of damping per joint, 18 times β.
-    let mut plant = Plant::<f64> { model: params.model(), ..Plant::default() };
+    let mut plant = Plant::<f64> {
+        model: params.model(),
+        ..Plant::default()
+    };
     plant.motor.dry_friction_nm = 0.0;
     let x0 = Vector3::from(X0_M);
     let (s0, u0) = plant.rest_state(&x0).map_err(|e| format!("rest state: {e}"))?;
