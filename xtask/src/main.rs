@@ -1,7 +1,9 @@
 //! Project automation. `cargo xtask test` is the single test entry point used
 //! locally and by CI (`.ci/run`): on a machine with only Rust installed it adds
-//! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy), then runs
-//! formatting, lints, the workspace tests and the no_std cross build.
+//! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy, and
+//! `qemu-system-arm` with apt-get), then runs formatting, lints, the no_std
+//! cross builds, both firmware boards, and the workspace tests (which include
+//! the processor-in-the-loop run of the firmware in QEMU).
 
 use std::process::{Command, ExitCode};
 use std::time::Instant;
@@ -62,10 +64,60 @@ fn ensure_toolchain() -> Result<(), String> {
     Ok(())
 }
 
+/// Installs qemu-system-arm with apt-get when it is not on PATH (the
+/// processor-in-the-loop tests need it).
+fn ensure_qemu() -> Result<(), String> {
+    if output("qemu-system-arm", &["--version"]).is_some() {
+        say("qemu-system-arm is installed");
+        return Ok(());
+    }
+    say("qemu-system-arm is missing: installing it with apt-get (needed by the processor-in-the-loop tests)");
+    let sudo = output("id", &["-u"]).is_some_and(|u| u.trim() != "0");
+    let apt = |args: &[&str]| -> Result<(), String> {
+        if sudo {
+            let mut a = vec!["apt-get"];
+            a.extend_from_slice(args);
+            run("sudo", &a)
+        } else {
+            run("apt-get", args)
+        }
+    };
+    apt(&["update", "-qq"])?;
+    apt(&["install", "-y", "-qq", "qemu-system-arm"])?;
+    if output("qemu-system-arm", &["--version"]).is_none() {
+        return Err("qemu-system-arm still not found after apt-get install".into());
+    }
+    Ok(())
+}
+
+/// Builds (and lints) a firmware board; each is its own cargo workspace.
+fn firmware(cargo: &str, board: &str) -> Result<(), String> {
+    let dir = format!("firmware/{board}");
+    say(&format!("firmware board {board}: clippy and release build ({dir})"));
+    let in_dir = |args: &[&str]| -> Result<(), String> {
+        println!("    $ (cd {dir} && {cargo} {})", args.join(" "));
+        let status = Command::new(cargo)
+            .args(args)
+            .current_dir(&dir)
+            .env_remove("CARGO_TARGET_DIR")
+            .status()
+            .map_err(|e| format!("cannot start cargo in {dir}: {e}"))?;
+        if status.success() {
+            Ok(())
+        } else {
+            Err(format!("`cargo {}` in {dir} failed ({status})", args.join(" ")))
+        }
+    };
+    in_dir(&["fmt", "--check"])?;
+    in_dir(&["clippy", "--release", "--", "-D", "warnings"])?;
+    in_dir(&["build", "--release"])
+}
+
 fn test() -> Result<(), String> {
     let cargo = cargo();
     let start = Instant::now();
     ensure_toolchain()?;
+    ensure_qemu()?;
     say("checking formatting (cargo fmt --check)");
     run(&cargo, &["fmt", "--all", "--", "--check"])?;
     say("lints (cargo clippy --all-targets -- -D warnings)");
@@ -99,7 +151,9 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         _ => {
-            eprintln!("usage: cargo xtask test    # fmt, clippy, tests, no_std cross build (what CI runs)");
+            eprintln!(
+                "usage: cargo xtask test    # fmt, clippy, no_std builds, firmware, tests incl. QEMU (what CI runs)"
+            );
             return ExitCode::from(2);
         }
     };

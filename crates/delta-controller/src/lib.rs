@@ -8,6 +8,8 @@
 //! * [`App`]: `tick(now_us, &Inputs) -> Outputs` and `handle(HostCommand)`,
 //!   the state machine Boot → Homing → Idle ⇄ Active → Fault.
 //! * [`Device`]: [`App`] wired to hardware through [`hal`] (firmware).
+//! * `wire` (feature `proto`): conversions to and from the `delta-proto`
+//!   messages and the device side of a processor-in-the-loop session.
 //!
 //! The scalar is `f32` (the MCU's type); the same code runs in the firmware
 //! and in host simulation, deterministically.
@@ -19,6 +21,8 @@ pub mod config;
 pub mod device;
 pub mod estimator;
 pub mod hal;
+#[cfg(feature = "proto")]
+pub mod wire;
 
 pub use app::{
     voltage_to_duty, App, CommandError, FaultKind, HomingPhase, HostCommand, Inputs, Outputs, ParamId, State,

@@ -326,6 +326,11 @@ pub enum DeviceMsg {
         force_n: [f32; 3],
         /// Commanded motor voltages, V.
         voltage_v: [f32; 3],
+        /// Position reference of the control law (the measured position
+        /// when the law has none), m.
+        reference_x_m: [f32; 3],
+        /// Force reference of the control law (zero when it has none), N.
+        reference_force_n: [f32; 3],
         /// Controller state-machine state (code defined by the controller
         /// application).
         state: u8,

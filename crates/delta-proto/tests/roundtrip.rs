@@ -160,6 +160,8 @@ fn encoded_sizes() {
         x_m: [f32::MAX; 3],
         force_n: [f32::MAX; 3],
         voltage_v: [f32::MAX; 3],
+        reference_x_m: [f32::MAX; 3],
+        reference_force_n: [f32::MAX; 3],
         state: u8::MAX,
         fault_flags: u16::MAX,
         overruns: u32::MAX,
@@ -200,6 +202,8 @@ fn encoded_sizes() {
     }
     assert!(host_frame(&sensor_worst).len() < 40);
     assert!(device_frame(&actuation_worst).len() < 40);
+    // 97 bytes of postcard (with both references) + CRC + COBS + delimiter.
+    assert_eq!(device_frame(&telemetry_worst).len(), 103);
     assert!(device_frame(&telemetry_worst).len() <= MAX_FRAME);
     assert_eq!(host_frame(&HostMsg::Heartbeat).len(), 7);
 }

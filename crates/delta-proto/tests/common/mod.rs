@@ -160,10 +160,15 @@ pub fn device_msg() -> impl Strategy<Value = DeviceMsg> {
         ),
         (
             (any::<u32>(), any::<u64>(), f32x3(), f32x3()),
-            (f32x3(), f32x3(), any::<u8>(), any::<u16>(), any::<u32>())
+            (f32x3(), f32x3(), f32x3(), f32x3()),
+            (any::<u8>(), any::<u16>(), any::<u32>())
         )
             .prop_map(
-                |((seq, time_us, theta_rad, x_m), (force_n, voltage_v, state, fault_flags, overruns))| {
+                |(
+                    (seq, time_us, theta_rad, x_m),
+                    (force_n, voltage_v, reference_x_m, reference_force_n),
+                    (state, fault_flags, overruns),
+                )| {
                     DeviceMsg::Telemetry {
                         seq,
                         time_us,
@@ -171,6 +176,8 @@ pub fn device_msg() -> impl Strategy<Value = DeviceMsg> {
                         x_m,
                         force_n,
                         voltage_v,
+                        reference_x_m,
+                        reference_force_n,
                         state,
                         fault_flags,
                         overruns,
