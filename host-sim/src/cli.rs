@@ -39,6 +39,47 @@ pub enum Command {
     Dynamics(DynamicsCommand),
     /// Closed-loop poles of the position (7.2) and force (7.3) loops: printed plants vs our model.
     Analyze(AnalyzeArgs),
+    /// Talk to a connected device (board, or QEMU on a pty) over the protocol.
+    Device(DeviceArgs),
+}
+
+/// `device` arguments.
+#[derive(Debug, Args)]
+pub struct DeviceArgs {
+    /// The device's serial port: serial:PATH[@BAUD] (8N1, 115200 baud by default).
+    #[arg(long, value_name = "serial:PATH[@BAUD]")]
+    pub link: String,
+    /// Seconds to wait for an answer (handshake, command barrier, each telemetry frame).
+    #[arg(long, default_value_t = 3.0)]
+    pub timeout: f64,
+    /// What to do.
+    #[command(subcommand)]
+    pub action: DeviceAction,
+}
+
+/// `device` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum DeviceAction {
+    /// Handshake: protocol version, firmware version, board, tick rate.
+    Hello,
+    /// Handshake and the latest telemetry frame, if the device streams any.
+    Status,
+    /// Print telemetry frames as they stream (JSON lines with --json).
+    Telemetry {
+        /// Frames to print.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+        count: u32,
+    },
+    /// Enable the motors (after selecting --strategy, if given).
+    Enable {
+        /// Strategy to select first: impedance, admittance, force, modal, computed-torque, pd-gravity.
+        #[arg(long, value_parser = parse_strategy)]
+        strategy: Option<delta_core::control::Strategy>,
+    },
+    /// Disable the motors.
+    Disable,
+    /// Emergency stop.
+    Estop,
 }
 
 /// `analyze` arguments (none: the operating point is the dissertation's (0, 0, 0.091) m).
@@ -66,7 +107,11 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "runs/latest")]
     pub out: PathBuf,
-    /// Where the controller runs: in-process (software in the loop).
+    /// Where the controller runs: in-process (software in the loop); qemu (the
+    /// firmware in QEMU, started by host-sim); serial:PATH[@BAUD] (a device on
+    /// a serial port, 8N1, 115200 baud by default); pty (a virtual serial port
+    /// /dev/pts/N for the device to connect to, e.g. QEMU's `-serial
+    /// /dev/pts/N`; waits 60 s or HOST_SIM_PTY_TIMEOUT_S seconds).
     #[arg(long, default_value = "in-process")]
     pub link: String,
 }

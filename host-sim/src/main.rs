@@ -8,6 +8,7 @@
 mod analysis;
 mod analyze;
 mod cli;
+mod device_cmd;
 mod dynamics_cmd;
 mod link;
 mod params;
@@ -70,6 +71,7 @@ fn run(cli: &Cli) -> Result<Report, String> {
         Command::Workspace(a) => analysis::workspace(&params, a, !cli.json),
         Command::Dynamics(d) => dynamics_cmd::run(&params, d),
         Command::Analyze(a) => analyze::run(&params, a),
+        Command::Device(a) => device_cmd::run(a, cli.json),
     }
 }
 

@@ -94,11 +94,11 @@ pub fn model_f32(m: &DeltaModel<f64>) -> DeltaModel<f32> {
 /// The watchdog needs host heartbeats, which a lockstep run does not send, so
 /// it is off (`require_heartbeat = false`); the hardware default keeps it on.
 pub fn device_config(params: &Params, rate_hz: f64) -> DeviceConfig {
-    let mut c = DeviceConfig::default();
-    c.tick_rate_hz = rate_hz as f32;
-    c.require_heartbeat = false;
-    c.model = model_f32(&params.model());
-    c
+    DeviceConfig {
+        tick_rate_hz: rate_hz as f32,
+        model: model_f32(&params.model()),
+        ..delta_controller::wire::pil_config()
+    }
 }
 
 /// The simulator configuration for these parameters.
@@ -325,12 +325,49 @@ pub fn write_outputs(dir: &Path, result: &RunResult, link_name: &str, supply_v: 
     crate::plots::write_all(dir, &result.summary.strategy, &result.samples, supply_v)
 }
 
-/// Opens the link named by `--link` (only `in-process` here; the serial
-/// links are in [`crate::link`]).
+/// Opens the link named by `--link`: `in-process` (software in the loop) or
+/// `qemu` (the firmware in QEMU, processor in the loop).
 pub fn open_link(spec: &str, params: &Params, rate_hz: f64) -> Result<Box<dyn DeviceLink>, String> {
+    let config = device_config(params, rate_hz);
     match spec {
-        "in-process" => Ok(Box::new(InProcess::new(device_config(params, rate_hz))?)),
-        other => Err(format!("unknown link '{other}' (expected in-process)")),
+        "in-process" => Ok(Box::new(InProcess::new(config)?)),
+        "qemu" => {
+            // The firmware carries its own configuration (the defaults): the
+            // host cannot hand it another model or rate.
+            let firmware = device_config(&Params::default(), 1000.0);
+            if config.model != firmware.model || config.tick_rate_hz != firmware.tick_rate_hz {
+                return Err(
+                    "--link qemu runs the firmware's built-in parameters: drop --params \
+                            [geometry]/[inertia]/[world] overrides and --rate-hz"
+                        .into(),
+                );
+            }
+            Ok(Box::new(crate::link::qemu::QemuLink::start(
+                &crate::link::qemu::QemuOptions::default(),
+            )?))
+        }
+        _ if spec == "pty" || spec.starts_with("serial:") => {
+            // The device carries its own configuration, as under QEMU.
+            let firmware = device_config(&Params::default(), 1000.0);
+            if config.model != firmware.model || config.tick_rate_hz != firmware.tick_rate_hz {
+                return Err(format!(
+                    "--link {spec} runs the device's built-in parameters: drop --params \
+                     [geometry]/[inertia]/[world] overrides and --rate-hz"
+                ));
+            }
+            if spec == "pty" {
+                let wait = crate::link::pty::wait_timeout()?;
+                let options = crate::link::proto_link::ProtoOptions::default();
+                Ok(Box::new(crate::link::pty::PtyLink::open(wait, options)?))
+            } else {
+                let serial = crate::link::serial::parse_link_spec(spec)?;
+                let options = crate::link::serial::serial_proto_options();
+                Ok(Box::new(crate::link::serial::SerialLink::open(&serial, options)?))
+            }
+        }
+        other => Err(format!(
+            "unknown link '{other}' (expected in-process, qemu, pty or serial:PATH[@BAUD])"
+        )),
     }
 }
 
@@ -340,7 +377,16 @@ pub fn run_one(spec: &RunSpec, params: &Params, link_spec: &str) -> Result<RunRe
     let cfg = sim_config(params, spec.rate_hz, spec.seed);
     let supply_v = cfg.plant.motor.supply_v;
     let result = simulate(spec, params, link.as_mut(), cfg)?;
+    let errors = link.link_errors();
+    let report = link.finish()?;
     write_outputs(&spec.out, &result, &link.name(), supply_v)?;
+    if let Some(report) = report {
+        std::fs::write(spec.out.join("firmware_report.txt"), &report)
+            .map_err(|e| format!("cannot write firmware_report.txt: {e}"))?;
+    }
+    if errors > 0 {
+        eprintln!("link: {errors} link-level errors were detected and recovered");
+    }
     Ok(result)
 }
 

@@ -93,7 +93,9 @@ fn ensure_qemu() -> Result<(), String> {
 /// Builds (and lints) a firmware board; each is its own cargo workspace.
 fn firmware(cargo: &str, board: &str) -> Result<(), String> {
     let dir = format!("firmware/{board}");
-    say(&format!("firmware board {board}: clippy and release build ({dir})"));
+    say(&format!(
+        "firmware board {board}: clippy and release build ({dir})"
+    ));
     let in_dir = |args: &[&str]| -> Result<(), String> {
         println!("    $ (cd {dir} && {cargo} {})", args.join(" "));
         let status = Command::new(cargo)

@@ -282,9 +282,10 @@ pub fn refusal_detail(msg: &HostMsg, err: CommandError) -> u16 {
 /// (homing against the upper stops included), except that no heartbeat is
 /// required (lockstep runs send none).
 pub fn pil_config() -> Config {
-    let mut c = Config::default();
-    c.require_heartbeat = false;
-    c
+    Config {
+        require_heartbeat: false,
+        ..Config::default()
+    }
 }
 
 /// What [`Session::feed`] asks the caller to do.

@@ -8,6 +8,11 @@
 //! runs, with the same `now_us = tick × period` clock, so the two can be
 //! compared sample by sample.
 
+pub mod proto_link;
+pub mod pty;
+pub mod qemu;
+pub mod serial;
+
 use delta_controller::{App, Config, HostCommand, Inputs, Telemetry};
 
 use crate::sim::SensorFrame;
@@ -32,6 +37,11 @@ pub trait DeviceLink {
     /// Link-level error counters (frames lost, CRC errors, ...) for the summary.
     fn link_errors(&self) -> u64 {
         0
+    }
+    /// Ends the session; returns what the device reported at exit (the
+    /// firmware's tick cost under QEMU), if anything.
+    fn finish(&mut self) -> Result<Option<String>, String> {
+        Ok(None)
     }
 }
 

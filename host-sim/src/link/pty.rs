@@ -1,0 +1,363 @@
+//! `--link pty`: a virtual serial port. The host creates a pseudo-terminal
+//! pair, keeps the master and prints the slave's path (`/dev/pts/N`); the
+//! device (e.g. `qemu-system-arm ... -serial /dev/pts/N`) opens the slave,
+//! and the session runs lockstep over it with [`ProtoLink`].
+//!
+//! Timing:
+//! * The pair is put in raw mode (`cfmakeraw`: no echo, no line editing, no
+//!   CR/LF translation, 8-bit clean) before anyone opens the slave.
+//! * Reads of the master wait with `poll()` for at most [`READ_POLL`] and
+//!   then report [`io::ErrorKind::TimedOut`], so ProtoLink's reply timeout
+//!   and retransmission work as on a socket.
+//! * Until a peer has the slave open, the master polls as `POLLHUP` (the
+//!   host opens and closes the slave once at creation so that this holds
+//!   from the start); the host sends nothing then (the kernel would refuse
+//!   the write). Once a peer is there, `Hello` goes out every 500 ms until a
+//!   `HelloReply` arrives, at most [`wait_timeout`] (60 s, or
+//!   `HOST_SIM_PTY_TIMEOUT_S`); late duplicate replies are drained before
+//!   the lockstep session starts.
+//! * At the end the host sends the exit request and waits (up to 5 s) for
+//!   the peer to close the slave, so closing the master cannot discard the
+//!   request before the device has read it.
+// Parts are used only by some commands and tests.
+#![allow(dead_code)]
+
+use std::io::{self, Read, Write};
+use std::os::fd::AsRawFd;
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use delta_controller::HostCommand;
+use delta_proto::{encode_host, DeviceDecoder, DeviceMsg, HostMsg, ProtoError, MAX_FRAME, PROTOCOL_VERSION};
+use nix::fcntl::OFlag;
+use nix::poll::{poll, PollFd, PollFlags};
+use nix::pty::{grantpt, posix_openpt, ptsname_r, unlockpt, PtyMaster};
+use nix::sys::termios::{cfmakeraw, tcgetattr, tcsetattr, SetArg};
+
+use super::proto_link::{ProtoLink, ProtoOptions};
+use super::{DeviceLink, TickReply};
+use crate::sim::SensorFrame;
+
+/// The environment variable overriding how long `--link pty` waits for a
+/// device, seconds.
+pub const TIMEOUT_ENV: &str = "HOST_SIM_PTY_TIMEOUT_S";
+
+/// How long `--link pty` waits for a device by default.
+pub const DEFAULT_WAIT: Duration = Duration::from_secs(60);
+
+/// How long one `read` of the master waits for bytes.
+pub const READ_POLL: Duration = Duration::from_millis(20);
+
+/// Interval of the `Hello`s while waiting for the device.
+pub const HELLO_INTERVAL: Duration = Duration::from_millis(500);
+
+/// The wait for a device: [`TIMEOUT_ENV`] if set, else [`DEFAULT_WAIT`].
+pub fn wait_timeout() -> Result<Duration, String> {
+    match std::env::var(TIMEOUT_ENV) {
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(s) if s.is_finite() && s > 0.0 && s < 1e6 => Ok(Duration::from_secs_f64(s)),
+            _ => Err(format!("{TIMEOUT_ENV}='{v}' is not a positive number of seconds")),
+        },
+        Err(_) => Ok(DEFAULT_WAIT),
+    }
+}
+
+/// The master side of a pseudo-terminal pair, as a byte stream whose reads
+/// time out. See the module documentation.
+#[derive(Debug)]
+pub struct PtyPort {
+    master: PtyMaster,
+    path: PathBuf,
+    read_timeout: Duration,
+}
+
+fn errno(what: &str, e: nix::Error) -> String {
+    format!("pty: {what}: {e}")
+}
+
+fn poll_ms(d: Duration) -> i32 {
+    i32::try_from(d.as_millis()).unwrap_or(i32::MAX)
+}
+
+impl PtyPort {
+    /// Creates the pair in raw mode.
+    pub fn open() -> Result<Self, String> {
+        let master = posix_openpt(OFlag::O_RDWR | OFlag::O_NOCTTY).map_err(|e| errno("posix_openpt", e))?;
+        grantpt(&master).map_err(|e| errno("grantpt", e))?;
+        unlockpt(&master).map_err(|e| errno("unlockpt", e))?;
+        let path = PathBuf::from(ptsname_r(&master).map_err(|e| errno("ptsname", e))?);
+        let mut t = tcgetattr(master.as_raw_fd()).map_err(|e| errno("tcgetattr", e))?;
+        cfmakeraw(&mut t);
+        tcsetattr(master.as_raw_fd(), SetArg::TCSANOW, &t).map_err(|e| errno("tcsetattr", e))?;
+        // Open and close the slave once: from then on the master reports
+        // POLLHUP until a peer opens it.
+        drop(
+            std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .custom_flags(nix::libc::O_NOCTTY)
+                .open(&path)
+                .map_err(|e| format!("pty: cannot open {}: {e}", path.display()))?,
+        );
+        Ok(Self {
+            master,
+            path,
+            read_timeout: READ_POLL,
+        })
+    }
+
+    /// The slave's path, `/dev/pts/N`.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn poll(&self, timeout: Duration) -> io::Result<PollFlags> {
+        let mut fds = [PollFd::new(self.master.as_raw_fd(), PollFlags::POLLIN)];
+        loop {
+            match poll(&mut fds, poll_ms(timeout)) {
+                Ok(0) => return Ok(PollFlags::empty()),
+                Ok(_) => return Ok(fds[0].revents().unwrap_or(PollFlags::empty())),
+                Err(nix::errno::Errno::EINTR) => continue,
+                Err(e) => return Err(io::Error::from(e)),
+            }
+        }
+    }
+
+    /// True when a peer has the slave open.
+    pub fn peer_connected(&self) -> Result<bool, String> {
+        let flags = self.poll(Duration::ZERO).map_err(|e| format!("pty: poll: {e}"))?;
+        Ok(!flags.contains(PollFlags::POLLHUP) || flags.contains(PollFlags::POLLIN))
+    }
+
+    /// Waits until no peer has the slave open, at most `timeout`; true if
+    /// it closed.
+    pub fn wait_for_close(&self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            match self.poll(Duration::ZERO) {
+                Ok(f) if f.contains(PollFlags::POLLHUP) && !f.contains(PollFlags::POLLIN) => return true,
+                Ok(f) if f.contains(PollFlags::POLLIN) => {
+                    // Discard whatever the device still sends.
+                    let mut buf = [0u8; 256];
+                    if self.master_read(&mut buf).is_err() {
+                        return true;
+                    }
+                }
+                Ok(_) => std::thread::sleep(Duration::from_millis(10)),
+                Err(_) => return true,
+            }
+        }
+        false
+    }
+
+    fn master_read(&self, buf: &mut [u8]) -> io::Result<usize> {
+        (&self.master).read(buf)
+    }
+}
+
+impl Read for PtyPort {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let flags = self.poll(self.read_timeout)?;
+        if flags.contains(PollFlags::POLLIN) {
+            return self.master_read(buf);
+        }
+        if flags.contains(PollFlags::POLLHUP) {
+            // The peer closed the slave: end of stream.
+            return Ok(0);
+        }
+        Err(io::Error::new(io::ErrorKind::TimedOut, "no bytes from the pty"))
+    }
+}
+
+impl Write for PtyPort {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        (&self.master).write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Waits for a peer on `port` that answers `Hello`, then drains duplicate
+/// replies. See the module documentation.
+pub fn wait_for_device(port: &mut PtyPort, wait: Duration) -> Result<(), String> {
+    let path = port.path().display().to_string();
+    let deadline = Instant::now() + wait;
+    let mut decoder = DeviceDecoder::<MAX_FRAME>::new();
+    let mut frame = [0u8; MAX_FRAME];
+    let hello = encode_host(
+        &HostMsg::Hello {
+            protocol_version: PROTOCOL_VERSION,
+            host_seq: 0,
+        },
+        &mut frame,
+    )
+    .map_err(|e| format!("pty: encode Hello: {e}"))?
+    .to_vec();
+    let no_device = || {
+        format!(
+            "no device answered on {path} within {:.0} s (start it with the serial port {path}, \
+             or wait longer with {TIMEOUT_ENV}=SECONDS)",
+            wait.as_secs_f64()
+        )
+    };
+    'outer: loop {
+        if Instant::now() >= deadline {
+            return Err(no_device());
+        }
+        if !port.peer_connected()? {
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        }
+        if port.write_all(&hello).is_err() {
+            // The peer went away between the poll and the write.
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        }
+        let next_hello = (Instant::now() + HELLO_INTERVAL).min(deadline);
+        while Instant::now() < next_hello {
+            let mut buf = [0u8; 256];
+            match port.read(&mut buf) {
+                Ok(0) => continue 'outer,
+                Ok(n) => {
+                    for &b in &buf[..n] {
+                        match decoder.feed(b) {
+                            Some(Ok(DeviceMsg::HelloReply { .. }))
+                            | Some(Err(ProtoError::VersionMismatch { .. })) => break 'outer,
+                            _ => {}
+                        }
+                    }
+                }
+                Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
+                Err(e) => return Err(format!("pty {path}: read: {e}")),
+            }
+        }
+    }
+    // Replies to earlier Hellos may still come: wait for 300 ms of silence.
+    let mut quiet_since = Instant::now();
+    let drain_end = Instant::now() + Duration::from_secs(3);
+    while quiet_since.elapsed() < Duration::from_millis(300) && Instant::now() < drain_end {
+        let mut buf = [0u8; 256];
+        match port.read(&mut buf) {
+            Ok(n) if n > 0 => quiet_since = Instant::now(),
+            Ok(_) => return Err(format!("pty {path}: the device closed the port")),
+            Err(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// Lockstep over a virtual serial port. See the module documentation.
+#[derive(Debug)]
+pub struct PtyLink {
+    link: Option<ProtoLink<PtyPort>>,
+    name: String,
+}
+
+impl PtyLink {
+    /// Creates the pair, announces its path on stderr, waits (at most
+    /// `wait`) for a device and opens the session.
+    pub fn open(wait: Duration, options: ProtoOptions) -> Result<Self, String> {
+        let mut port = PtyPort::open()?;
+        let path = port.path().display().to_string();
+        eprintln!(
+            "host-sim: virtual serial port ready at {path} — connect the device to it \
+             (e.g. qemu-system-arm ... -serial {path})"
+        );
+        wait_for_device(&mut port, wait)?;
+        let name = format!("pty:{path}");
+        let link = ProtoLink::connect(port, options, &name)?;
+        Ok(Self {
+            link: Some(link),
+            name,
+        })
+    }
+
+    /// The protocol link (device info, counters).
+    pub fn proto(&self) -> Option<&ProtoLink<PtyPort>> {
+        self.link.as_ref()
+    }
+
+    fn link(&mut self) -> Result<&mut ProtoLink<PtyPort>, String> {
+        let name = self.name.clone();
+        self.link
+            .as_mut()
+            .ok_or_else(|| format!("{name}: the session has ended"))
+    }
+}
+
+impl DeviceLink for PtyLink {
+    fn command(&mut self, cmd: HostCommand) -> Result<(), String> {
+        self.link()?.command(cmd)
+    }
+
+    fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Result<TickReply, String> {
+        self.link()?.tick(now_us, frame)
+    }
+
+    fn name(&self) -> String {
+        "pty".into()
+    }
+
+    fn link_errors(&self) -> u64 {
+        self.link.as_ref().map_or(0, |l| l.stats().total())
+    }
+
+    /// Sends the exit request and waits (5 s at most) for the device to
+    /// close the port.
+    fn finish(&mut self) -> Result<Option<String>, String> {
+        if let Some(mut link) = self.link.take() {
+            let _ = link.send_exit();
+            link.stream().wait_for_close(Duration::from_secs(5));
+        }
+        Ok(None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pair_is_raw_and_reads_time_out() {
+        let mut port = PtyPort::open().unwrap();
+        assert!(port.path().starts_with("/dev/pts"));
+        assert!(!port.peer_connected().unwrap(), "no peer yet");
+        let mut peer = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .custom_flags(nix::libc::O_NOCTTY)
+            .open(port.path())
+            .unwrap();
+        assert!(port.peer_connected().unwrap());
+        let t0 = Instant::now();
+        let mut buf = [0u8; 16];
+        assert_eq!(port.read(&mut buf).unwrap_err().kind(), io::ErrorKind::TimedOut);
+        assert!(t0.elapsed() < Duration::from_millis(500));
+        // Raw: bytes pass untouched both ways, nothing is echoed.
+        let bytes = [0u8, b'\n', b'\r', 0x03, 0x7f, 0xff];
+        port.write_all(&bytes).unwrap();
+        let mut got = [0u8; 6];
+        peer.read_exact(&mut got).unwrap();
+        assert_eq!(got, bytes);
+        peer.write_all(&bytes).unwrap();
+        let mut back = Vec::new();
+        while back.len() < bytes.len() {
+            let n = port.read(&mut buf).unwrap();
+            back.extend_from_slice(&buf[..n]);
+        }
+        assert_eq!(back, bytes);
+        assert_eq!(port.read(&mut buf).unwrap_err().kind(), io::ErrorKind::TimedOut);
+        drop(peer);
+        assert!(port.wait_for_close(Duration::from_secs(1)));
+    }
+
+    #[test]
+    fn no_device_times_out() {
+        let mut port = PtyPort::open().unwrap();
+        let e = wait_for_device(&mut port, Duration::from_millis(200)).unwrap_err();
+        assert!(e.contains("/dev/pts/"), "{e}");
+    }
+}

@@ -1,0 +1,362 @@
+//! [`QemuLink`]: processor in the loop with the firmware of `firmware/qemu`
+//! running in `qemu-system-arm` (`mps2-an386`, Cortex-M4F), UART0 on a
+//! loopback TCP socket, [`ProtoLink`] on top.
+//!
+//! QEMU runs with `-icount shift=0`, so the firmware's SysTick measurements
+//! of `App::tick` are deterministic instruction counts; the firmware prints
+//! them with semihosting when the session ends, and they are kept in
+//! [`QemuLink::firmware_report`].
+// Used by the PIL tests and by the CLI once it offers this link; the binary
+// may not reach every item.
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime};
+
+use delta_controller::HostCommand;
+
+use super::proto_link::{LinkStats, ProtoLink, ProtoOptions};
+use super::{DeviceLink, TickReply};
+use crate::sim::SensorFrame;
+
+/// The QEMU binary.
+pub const QEMU: &str = "qemu-system-arm";
+
+/// The firmware crate, relative to this crate.
+fn firmware_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware/qemu")
+}
+
+/// Where `cargo build --release` in `firmware/qemu` puts the image.
+pub fn firmware_elf_path() -> PathBuf {
+    firmware_dir().join("target/thumbv7em-none-eabihf/release/delta-firmware-qemu")
+}
+
+fn newest_mtime(path: &Path, newest: &mut SystemTime) {
+    let Ok(meta) = std::fs::metadata(path) else { return };
+    if meta.is_dir() {
+        if path.file_name().is_some_and(|n| n == "target") {
+            return;
+        }
+        if let Ok(entries) = std::fs::read_dir(path) {
+            for e in entries.flatten() {
+                newest_mtime(&e.path(), newest);
+            }
+        }
+    } else if let Ok(m) = meta.modified() {
+        *newest = (*newest).max(m);
+    }
+}
+
+/// The firmware image, built first (`cargo build --release` in
+/// `firmware/qemu`, noted on stderr) when it is missing or older than its
+/// sources or the crates it uses.
+pub fn locate_or_build_firmware() -> Result<PathBuf, String> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|p| p.into_inner());
+    let elf = firmware_elf_path();
+    let dir = firmware_dir();
+    let mut newest = SystemTime::UNIX_EPOCH;
+    for p in [
+        "src",
+        "Cargo.toml",
+        "Cargo.lock",
+        "build.rs",
+        "memory.x",
+        ".cargo",
+    ] {
+        newest_mtime(&dir.join(p), &mut newest);
+    }
+    for krate in ["delta-core", "delta-proto", "delta-controller"] {
+        let k = dir.join("../../crates").join(krate);
+        newest_mtime(&k.join("src"), &mut newest);
+        newest_mtime(&k.join("Cargo.toml"), &mut newest);
+    }
+    let built = std::fs::metadata(&elf).and_then(|m| m.modified()).ok();
+    if built.is_some_and(|b| b >= newest) {
+        return Ok(elf);
+    }
+    eprintln!(
+        "host-sim: building the QEMU firmware (cargo build --release in {})",
+        dir.display()
+    );
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["build", "--release"])
+        .current_dir(&dir)
+        .env_remove("CARGO_TARGET_DIR")
+        .env_remove("CARGO_BUILD_TARGET")
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .stdout(Stdio::null())
+        .status()
+        .map_err(|e| format!("cannot run cargo to build the QEMU firmware: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "building the QEMU firmware in {} failed ({status})",
+            dir.display()
+        ));
+    }
+    if !elf.exists() {
+        return Err(format!("the firmware build did not produce {}", elf.display()));
+    }
+    Ok(elf)
+}
+
+/// Checks that `qemu-system-arm` can be run.
+pub fn check_qemu() -> Result<(), String> {
+    match Command::new(QEMU)
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+    {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(format!(
+            "{QEMU} not found: install it with `apt-get install qemu-system-arm`"
+        )),
+        Err(e) => Err(format!("cannot run {QEMU}: {e}")),
+    }
+}
+
+/// Settings of a [`QemuLink`].
+#[derive(Debug, Clone, Default)]
+pub struct QemuOptions {
+    /// The firmware image; `None`: [`locate_or_build_firmware`].
+    pub elf: Option<PathBuf>,
+    /// Timeouts and retries of the protocol.
+    pub proto: ProtoOptions,
+}
+
+/// Processor in the loop with the firmware in QEMU. See the module
+/// documentation. `S` is the stream the protocol runs on (the socket, or a
+/// wrapper of it for tests).
+#[derive(Debug)]
+pub struct QemuLink<S: std::io::Read + std::io::Write = TcpStream> {
+    link: Option<ProtoLink<S>>,
+    child: Option<Child>,
+    stdout: Option<JoinHandle<String>>,
+    stderr: Option<JoinHandle<String>>,
+    report: Option<String>,
+    final_stats: Option<LinkStats>,
+}
+
+fn free_port() -> Result<u16, String> {
+    let l = TcpListener::bind("127.0.0.1:0").map_err(|e| format!("no free loopback port: {e}"))?;
+    l.local_addr()
+        .map(|a| a.port())
+        .map_err(|e| format!("no free loopback port: {e}"))
+}
+
+fn collect<R: Read + Send + 'static>(r: Option<R>) -> Option<JoinHandle<String>> {
+    r.map(|mut r| {
+        std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = r.read_to_string(&mut s);
+            s
+        })
+    })
+}
+
+impl QemuLink<TcpStream> {
+    /// Starts QEMU with the firmware and opens the session.
+    pub fn start(options: &QemuOptions) -> Result<Self, String> {
+        Self::start_wrapped(options, |s| s)
+    }
+}
+
+impl<S: std::io::Read + std::io::Write> QemuLink<S> {
+    /// Like [`QemuLink::start`], with the socket wrapped by `wrap` (fault
+    /// injection in tests).
+    pub fn start_wrapped(options: &QemuOptions, wrap: impl FnOnce(TcpStream) -> S) -> Result<Self, String> {
+        check_qemu()?;
+        let elf = match &options.elf {
+            Some(p) => p.clone(),
+            None => locate_or_build_firmware()?,
+        };
+        let port = free_port()?;
+        let mut child = Command::new(QEMU)
+            .args([
+                "-cpu",
+                "cortex-m4",
+                "-machine",
+                "mps2-an386",
+                "-nographic",
+                "-monitor",
+                "none",
+            ])
+            .args([
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-icount",
+                "shift=0",
+            ])
+            .arg("-serial")
+            .arg(format!("tcp:127.0.0.1:{port},server=on,wait=on"))
+            .arg("-kernel")
+            .arg(&elf)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("cannot start {QEMU}: {e}"))?;
+        let stdout = collect(child.stdout.take());
+        let stderr = collect(child.stderr.take());
+        let mut this = Self {
+            link: None,
+            child: Some(child),
+            stdout,
+            stderr,
+            report: None,
+            final_stats: None,
+        };
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let stream = loop {
+            match TcpStream::connect(("127.0.0.1", port)) {
+                Ok(s) => break s,
+                Err(e) => {
+                    let exited = this.child.as_mut().and_then(|c| c.try_wait().ok().flatten());
+                    if exited.is_some() || Instant::now() >= deadline {
+                        let why = this.finish();
+                        return Err(format!(
+                            "cannot connect to QEMU's UART0 on port {port}: {e}; {why}"
+                        ));
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+        };
+        let setup = stream
+            .set_nodelay(true)
+            .and_then(|()| stream.set_read_timeout(Some(Duration::from_millis(20))));
+        if let Err(e) = setup {
+            this.finish();
+            return Err(format!("QEMU socket: {e}"));
+        }
+        match ProtoLink::connect(wrap(stream), options.proto, "qemu") {
+            Ok(link) => {
+                this.link = Some(link);
+                Ok(this)
+            }
+            Err(e) => {
+                let why = this.finish();
+                Err(format!("{e}; {why}"))
+            }
+        }
+    }
+
+    /// The protocol link (its counters, device info, stream).
+    pub fn proto(&self) -> Option<&ProtoLink<S>> {
+        self.link.as_ref()
+    }
+
+    /// Ends the session (exit request), waits for QEMU to exit (kills it
+    /// after 5 s) and returns the firmware's report (its semihosting
+    /// output). Idempotent.
+    pub fn shutdown(&mut self) -> Result<String, String> {
+        if let Some(mut link) = self.link.take() {
+            let _ = link.send_exit();
+            self.final_stats = Some(link.stats());
+            // Keep the socket open until QEMU has exited.
+            let status = self.wait(Duration::from_secs(5));
+            drop(link);
+            self.collect_output(status);
+        } else if self.child.is_some() {
+            let status = self.wait(Duration::from_secs(0));
+            self.collect_output(status);
+        }
+        self.report
+            .clone()
+            .ok_or_else(|| "QEMU produced no report".into())
+    }
+
+    fn wait(&mut self, timeout: Duration) -> String {
+        let Some(mut child) = self.child.take() else {
+            return "not running".into();
+        };
+        let deadline = Instant::now() + timeout;
+        loop {
+            match child.try_wait() {
+                Ok(Some(status)) => return format!("QEMU exited: {status}"),
+                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+                _ => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    return "QEMU did not exit in time and was killed".into();
+                }
+            }
+        }
+    }
+
+    fn collect_output(&mut self, status: String) {
+        let out = self.stdout.take().and_then(|h| h.join().ok()).unwrap_or_default();
+        let err = self.stderr.take().and_then(|h| h.join().ok()).unwrap_or_default();
+        let mut report = out;
+        if !err.trim().is_empty() {
+            report.push_str("qemu stderr: ");
+            report.push_str(err.trim());
+            report.push('\n');
+        }
+        report.push_str(&status);
+        report.push('\n');
+        self.report = Some(report);
+    }
+
+    fn finish(&mut self) -> String {
+        self.link = None;
+        let status = self.wait(Duration::from_secs(0));
+        self.collect_output(status);
+        self.report.clone().unwrap_or_default()
+    }
+
+    /// The host-side link counters: live, or as they were at the end of
+    /// the session.
+    pub fn stats(&self) -> Option<LinkStats> {
+        self.link.as_ref().map(ProtoLink::stats).or(self.final_stats)
+    }
+
+    /// The firmware's semihosting output and QEMU's exit status, once the
+    /// session ended ([`QemuLink::shutdown`]).
+    pub fn firmware_report(&self) -> Option<String> {
+        self.report.clone()
+    }
+
+    fn link(&mut self) -> Result<&mut ProtoLink<S>, String> {
+        self.link
+            .as_mut()
+            .ok_or_else(|| "qemu: the session has ended".into())
+    }
+}
+
+impl<S: std::io::Read + std::io::Write> DeviceLink for QemuLink<S> {
+    fn command(&mut self, cmd: HostCommand) -> Result<(), String> {
+        self.link()?.command(cmd)
+    }
+
+    fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Result<TickReply, String> {
+        self.link()?.tick(now_us, frame)
+    }
+
+    fn name(&self) -> String {
+        "qemu".into()
+    }
+
+    fn link_errors(&self) -> u64 {
+        self.stats().map_or(0, |s| s.total())
+    }
+
+    fn finish(&mut self) -> Result<Option<String>, String> {
+        self.shutdown().map(Some)
+    }
+}
+
+impl<S: std::io::Read + std::io::Write> Drop for QemuLink<S> {
+    fn drop(&mut self) {
+        let _ = self.shutdown();
+    }
+}

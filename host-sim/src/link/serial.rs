@@ -1,0 +1,186 @@
+//! `--link serial:PATH[@BAUD]`: processor in the loop with a device on a
+//! serial port (a board's USB-UART, or QEMU's UART on a pty), [`ProtoLink`]
+//! on top. 8N1, no flow control, 115200 baud unless `@BAUD` says otherwise.
+// Parts are used only by some commands and tests.
+#![allow(dead_code)]
+
+use std::time::Duration;
+
+use delta_controller::HostCommand;
+
+use super::proto_link::{ProtoLink, ProtoOptions};
+use super::{DeviceLink, TickReply};
+use crate::sim::SensorFrame;
+
+/// Baud rate when the spec names none.
+pub const DEFAULT_BAUD: u32 = 115_200;
+
+/// How long one `read` of the port waits for bytes before it reports a
+/// timeout (ProtoLink polls its own deadline between reads).
+pub const READ_POLL: Duration = Duration::from_millis(20);
+
+/// A serial port and its baud rate, from `PATH[@BAUD]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SerialSpec {
+    /// The device path, e.g. `/dev/ttyACM0` or `/dev/pts/3`.
+    pub path: String,
+    /// Baud rate.
+    pub baud: u32,
+}
+
+/// Parses `serial:PATH[@BAUD]` (the whole link spec).
+pub fn parse_link_spec(spec: &str) -> Result<SerialSpec, String> {
+    let rest = spec
+        .strip_prefix("serial:")
+        .ok_or_else(|| format!("link '{spec}' is not serial:PATH[@BAUD]"))?;
+    let (path, baud) = match rest.rsplit_once('@') {
+        Some((path, baud)) => {
+            let b: u32 = baud.trim().parse().map_err(|_| {
+                format!("link '{spec}': baud rate '{baud}' is not a positive integer (expected serial:PATH[@BAUD])")
+            })?;
+            if b == 0 {
+                return Err(format!("link '{spec}': baud rate must be positive"));
+            }
+            (path, b)
+        }
+        None => (rest, DEFAULT_BAUD),
+    };
+    if path.trim().is_empty() {
+        return Err(format!(
+            "link '{spec}' names no serial port (expected serial:PATH[@BAUD], e.g. serial:/dev/ttyACM0@115200)"
+        ));
+    }
+    Ok(SerialSpec {
+        path: path.to_owned(),
+        baud,
+    })
+}
+
+/// The byte stream of an open serial port.
+pub type Port = Box<dyn serialport::SerialPort>;
+
+/// Opens the port: 8N1, no flow control, reads that time out after
+/// [`READ_POLL`].
+pub fn open_port(spec: &SerialSpec) -> Result<Port, String> {
+    if !std::path::Path::new(&spec.path).exists() {
+        return Err(format!(
+            "serial port {} does not exist (is the device connected?)",
+            spec.path
+        ));
+    }
+    let port = serialport::new(&spec.path, spec.baud)
+        .data_bits(serialport::DataBits::Eight)
+        .parity(serialport::Parity::None)
+        .stop_bits(serialport::StopBits::One)
+        .flow_control(serialport::FlowControl::None)
+        .timeout(READ_POLL)
+        .open()
+        .map_err(|e| format!("cannot open serial port {}: {e}", spec.path))?;
+    // Stale bytes from an earlier session would only be skipped later.
+    let _ = port.clear(serialport::ClearBuffer::Input);
+    Ok(port)
+}
+
+/// Protocol timeouts for a serial device: a missing device is reported
+/// after about 5 s rather than ProtoLink's default 16 s.
+pub fn serial_proto_options() -> ProtoOptions {
+    ProtoOptions {
+        reply_timeout: Duration::from_millis(1000),
+        max_attempts: 5,
+    }
+}
+
+/// Lockstep over a serial port. See the module documentation.
+#[derive(Debug)]
+pub struct SerialLink {
+    link: Option<ProtoLink<Port>>,
+    name: String,
+}
+
+impl SerialLink {
+    /// Opens the port and the session (handshake).
+    pub fn open(spec: &SerialSpec, options: ProtoOptions) -> Result<Self, String> {
+        let port = open_port(spec)?;
+        let name = format!("serial:{}", spec.path);
+        let link = ProtoLink::connect(port, options, &name)
+            .map_err(|e| format!("{e} (is the device connected and running the delta-haptics firmware?)"))?;
+        Ok(Self {
+            link: Some(link),
+            name,
+        })
+    }
+
+    /// The protocol link (device info, counters).
+    pub fn proto(&self) -> Option<&ProtoLink<Port>> {
+        self.link.as_ref()
+    }
+
+    fn link(&mut self) -> Result<&mut ProtoLink<Port>, String> {
+        let name = self.name.clone();
+        self.link
+            .as_mut()
+            .ok_or_else(|| format!("{name}: the session has ended"))
+    }
+}
+
+impl DeviceLink for SerialLink {
+    fn command(&mut self, cmd: HostCommand) -> Result<(), String> {
+        self.link()?.command(cmd)
+    }
+
+    fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Result<TickReply, String> {
+        self.link()?.tick(now_us, frame)
+    }
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn link_errors(&self) -> u64 {
+        self.link.as_ref().map_or(0, |l| l.stats().total())
+    }
+
+    /// Sends the exit request (the device ends the lockstep session) and
+    /// closes the port once the bytes have left.
+    fn finish(&mut self) -> Result<Option<String>, String> {
+        if let Some(mut link) = self.link.take() {
+            let _ = link.send_exit();
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        Ok(None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs() {
+        assert_eq!(
+            parse_link_spec("serial:/dev/ttyACM0"),
+            Ok(SerialSpec {
+                path: "/dev/ttyACM0".into(),
+                baud: DEFAULT_BAUD
+            })
+        );
+        assert_eq!(
+            parse_link_spec("serial:/dev/ttyUSB1@921600").unwrap().baud,
+            921_600
+        );
+        assert!(parse_link_spec("serial:")
+            .unwrap_err()
+            .contains("names no serial port"));
+        assert!(parse_link_spec("serial:/dev/x@fast")
+            .unwrap_err()
+            .contains("'fast'"));
+        assert!(parse_link_spec("serial:/dev/x@0").is_err());
+        assert!(parse_link_spec("tty:/dev/x").is_err());
+    }
+
+    #[test]
+    fn missing_port_is_named() {
+        let e = open_port(&parse_link_spec("serial:/nonexistent/tty").unwrap()).unwrap_err();
+        assert!(e.contains("/nonexistent/tty"), "{e}");
+    }
+}

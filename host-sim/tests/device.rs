@@ -1,0 +1,267 @@
+//! `host-sim device` and `--link pty` against the PIL firmware in QEMU on a
+//! pseudo-terminal. Needs `qemu-system-arm` (the tests FAIL without it) and
+//! builds the firmware when it is missing.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc::{channel, Receiver};
+use std::time::{Duration, Instant};
+
+const QEMU: &str = "qemu-system-arm";
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_host-sim"))
+}
+
+/// The firmware image (built when missing), as `link/qemu.rs` finds it.
+fn firmware() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware/qemu");
+    let elf = dir.join("target/thumbv7em-none-eabihf/release/delta-firmware-qemu");
+    if !elf.exists() {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "--release"])
+            .current_dir(&dir)
+            .env_remove("CARGO_TARGET_DIR")
+            .env_remove("CARGO_BUILD_TARGET")
+            .env_remove("RUSTFLAGS")
+            .env_remove("CARGO_ENCODED_RUSTFLAGS")
+            .status()
+            .expect("run cargo to build the QEMU firmware");
+        assert!(status.success(), "building the QEMU firmware failed: {status}");
+    }
+    assert!(elf.exists(), "no firmware at {}", elf.display());
+    elf
+}
+
+/// QEMU with the firmware, UART0 on `serial`; its output lines.
+struct Qemu {
+    child: Child,
+    lines: Receiver<String>,
+}
+
+impl Qemu {
+    fn start(serial: &str) -> Self {
+        match Command::new(QEMU).arg("--version").output() {
+            Ok(_) => {}
+            Err(e) => panic!("{QEMU} is needed by these tests and cannot be run ({e}): install it with `apt-get install qemu-system-arm`"),
+        }
+        let elf = firmware();
+        let mut child = Command::new(QEMU)
+            .args([
+                "-cpu",
+                "cortex-m4",
+                "-machine",
+                "mps2-an386",
+                "-nographic",
+                "-monitor",
+                "none",
+            ])
+            .args([
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-icount",
+                "shift=0",
+            ])
+            .args(["-serial", serial])
+            .arg("-kernel")
+            .arg(&elf)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start qemu");
+        let (tx, lines) = channel();
+        for r in [
+            Box::new(child.stdout.take().unwrap()) as Box<dyn Read + Send>,
+            Box::new(child.stderr.take().unwrap()),
+        ] {
+            let tx = tx.clone();
+            std::thread::spawn(move || {
+                for line in BufReader::new(r).lines().map_while(Result::ok) {
+                    let _ = tx.send(line);
+                }
+            });
+        }
+        Self { child, lines }
+    }
+
+    /// The pty QEMU made for `-serial pty`.
+    fn pts(&self) -> String {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            if let Ok(line) = self.lines.recv_timeout(left) {
+                if let Some(rest) = line.split("char device redirected to ").nth(1) {
+                    return rest.split_whitespace().next().unwrap().to_owned();
+                }
+            }
+        }
+        panic!("QEMU printed no pty path");
+    }
+
+    /// Waits for QEMU to exit by itself.
+    fn wait_exit(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if let Ok(Some(s)) = self.child.try_wait() {
+                return Some(s);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    }
+}
+
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn stderr_one_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one-line error expected: {err:?}"
+    );
+    err
+}
+
+#[test]
+fn device_commands_against_qemu_on_a_pty() {
+    let qemu = Qemu::start("pty");
+    let link = format!("serial:{}", qemu.pts());
+
+    let out = bin()
+        .args(["device", "--link", &link, "hello", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "hello: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("hello JSON");
+    assert_eq!(v["board"], "qemu", "{v}");
+    assert_eq!(v["tick_rate_hz"], 1000, "{v}");
+    assert_eq!(v["protocol_version"], "1.0", "{v}");
+
+    let out = bin().args(["device", "--link", &link, "estop"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "estop: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("estop: accepted"));
+
+    let out = bin()
+        .args([
+            "device",
+            "--link",
+            &link,
+            "--timeout",
+            "1",
+            "telemetry",
+            "--count",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr_one_line(&out);
+    assert!(err.contains("no telemetry from"), "{err}");
+
+    let out = bin()
+        .args(["device", "--link", &link, "status", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "status: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("status JSON");
+    assert!(v["telemetry"].is_null(), "{v}");
+}
+
+#[test]
+fn device_errors_are_one_line() {
+    let out = bin()
+        .args(["device", "--link", "serial:/nonexistent", "hello"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr_one_line(&out).contains("/nonexistent"));
+
+    let out = bin()
+        .args(["device", "--link", "serial:/dev/x@fast", "hello"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr_one_line(&out).contains("baud"));
+
+    // A pty nobody answers on: the "no answer" message.
+    let out = bin()
+        .args([
+            "device",
+            "--link",
+            "serial:/dev/ptmx",
+            "--timeout",
+            "0.5",
+            "hello",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr_one_line(&out);
+    assert!(err.contains("no answer from /dev/ptmx within 0.5 s"), "{err}");
+}
+
+#[test]
+fn run_over_pty_matches_in_process() {
+    let tmp = std::env::temp_dir().join(format!("host-sim-device-{}", std::process::id()));
+    let (pty_out, ref_out) = (tmp.join("pty"), tmp.join("ref"));
+    let args = ["run", "--strategy", "impedance", "--duration", "0.05", "--out"];
+    let mut run = bin()
+        .args(args)
+        .arg(&pty_out)
+        .args(["--link", "pty"])
+        .env("HOST_SIM_PTY_TIMEOUT_S", "30")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(run.stderr.take().unwrap());
+    let pts = loop {
+        let mut line = String::new();
+        assert!(
+            stderr.read_line(&mut line).unwrap() > 0,
+            "host-sim exited before announcing the pty"
+        );
+        if let Some(rest) = line.split("ready at ").nth(1) {
+            break rest.split_whitespace().next().unwrap().to_owned();
+        }
+    };
+    assert!(pts.starts_with("/dev/pts/"), "{pts}");
+    let mut qemu = Qemu::start(&pts);
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    let status = run.wait().unwrap();
+    assert!(status.success(), "run --link pty failed: {rest}");
+    let qemu_status = qemu.wait_exit(Duration::from_secs(10));
+    assert!(
+        qemu_status.is_some_and(|s| s.success()),
+        "QEMU did not exit cleanly: {qemu_status:?}"
+    );
+
+    let out = bin().args(args).arg(&ref_out).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let a = std::fs::read(pty_out.join("samples.csv")).unwrap();
+    let b = std::fs::read(ref_out.join("samples.csv")).unwrap();
+    assert!(!a.is_empty());
+    assert!(a == b, "samples.csv over the pty differs from the in-process run");
+    let _ = std::fs::remove_dir_all(&tmp);
+}

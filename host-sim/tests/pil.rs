@@ -1,0 +1,263 @@
+//! Processor in the loop: the firmware in QEMU against the same controller
+//! in-process, bit for bit, and the protocol's recovery from injected link
+//! faults. Needs `qemu-system-arm` (the tests FAIL without it) and builds the
+//! firmware when it is missing or stale.
+//!
+//! host-sim is a binary crate, so its modules are compiled into this test
+//! directly (their own unit tests run here too).
+
+#[allow(dead_code, unused_imports)]
+#[path = "../src/sim/mod.rs"]
+mod sim;
+
+#[allow(dead_code, unused_imports)]
+#[path = "../src/link/mod.rs"]
+mod link;
+
+use std::net::TcpStream;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use delta_controller::wire::pil_config;
+use delta_controller::{HostCommand, StateId, Telemetry};
+use delta_core::control::Strategy;
+use delta_core::nalgebra::Vector3;
+
+use link::proto_link::fault::{Fault, FaultInjector, Plan};
+use link::proto_link::ProtoOptions;
+use link::qemu::{QemuLink, QemuOptions};
+use link::{DeviceLink, InProcess, TickReply};
+use sim::{PlantSim, ScriptedPush, SensorFrame, SimConfig};
+
+/// Ticks recorded after the strategy is enabled.
+const ACTIVE_TICKS: usize = 200;
+
+/// Host commands at the first Idle tick (after homing): impedance, enable.
+fn enable(link: &mut dyn DeviceLink) {
+    link.command(HostCommand::SelectStrategy(Strategy::Impedance))
+        .expect("select");
+    link.command(HostCommand::Enable).expect("enable");
+}
+
+/// The reference: the in-process controller in closed loop with the plant,
+/// from power-up (arms on the upper stops) through homing to `ACTIVE_TICKS`
+/// ticks of impedance; returns the sensor frames it saw, its replies and the
+/// tick after which it was enabled.
+fn reference() -> (Vec<SensorFrame>, Vec<TickReply>, usize) {
+    let config = pil_config();
+    let period_us = config.period_us();
+    let mut link = InProcess::new(config).unwrap();
+    let cfg = SimConfig::default();
+    let stop = cfg.stops.high_rad;
+    let theta = Vector3::new(stop, stop, stop);
+    let x = delta_core::kinematics::forward_kinematics(&cfg.plant.model.geometry, &theta).unwrap();
+    let z = Vector3::zeros();
+    let mut plant = PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).unwrap();
+    let mut user = ScriptedPush::section_7_1();
+    let (mut frames, mut replies) = (Vec::new(), Vec::new());
+    let mut enabled_at = None;
+    for k in 0..20_000usize {
+        let frame = plant.sensors();
+        let reply = link.tick(k as u64 * period_us, &frame).unwrap();
+        if enabled_at.is_none() && reply.telemetry.state == StateId::Idle {
+            enable(&mut link);
+            enabled_at = Some(k);
+        }
+        plant.step(reply.duty, &mut user).unwrap();
+        frames.push(frame);
+        replies.push(reply);
+        if enabled_at.is_some_and(|e| k >= e + ACTIVE_TICKS) {
+            break;
+        }
+    }
+    let enabled_at = enabled_at.expect("homing finished");
+    let last = replies.last().unwrap().telemetry;
+    assert_eq!(
+        last.state,
+        StateId::Active,
+        "reference run stays active: {last:?}"
+    );
+    (frames, replies, enabled_at)
+}
+
+/// The same frames through another link (open loop: the frames are the
+/// reference's, so any difference is the controller's), with the commands
+/// after tick `enabled_at`.
+fn replay(
+    link: &mut dyn DeviceLink,
+    frames: &[SensorFrame],
+    enabled_at: usize,
+    on_tick: &mut dyn FnMut(usize),
+) -> Vec<TickReply> {
+    let period_us = pil_config().period_us();
+    let mut replies = Vec::with_capacity(frames.len());
+    for (k, frame) in frames.iter().enumerate() {
+        on_tick(k);
+        replies.push(
+            link.tick(k as u64 * period_us, frame)
+                .unwrap_or_else(|e| panic!("tick {k}: {e}")),
+        );
+        if k == enabled_at {
+            enable(link);
+        }
+    }
+    replies
+}
+
+fn telemetry_bits(t: &Telemetry) -> Vec<u64> {
+    let mut v = vec![u64::from(t.seq), t.time_us];
+    for a in [
+        t.theta_rad,
+        t.x_m,
+        t.force_n,
+        t.voltage_v,
+        t.reference_x_m,
+        t.reference_force_n,
+    ] {
+        v.extend(a.iter().map(|x| u64::from(x.to_bits())));
+    }
+    v.extend([
+        u64::from(t.state.code()),
+        u64::from(t.fault_flags),
+        u64::from(t.overruns),
+    ]);
+    v
+}
+
+fn assert_identical(reference: &[TickReply], got: &[TickReply]) {
+    assert_eq!(reference.len(), got.len());
+    for (k, (r, g)) in reference.iter().zip(got).enumerate() {
+        assert_eq!(r.duty, g.duty, "duty of tick {k}");
+        assert_eq!(
+            telemetry_bits(&r.telemetry),
+            telemetry_bits(&g.telemetry),
+            "telemetry of tick {k}:\n in-process {:?}\n qemu       {:?}",
+            r.telemetry,
+            g.telemetry
+        );
+    }
+}
+
+/// `key=value` from the firmware report.
+fn report_field(report: &str, line: &str, key: &str) -> u64 {
+    let l = report
+        .lines()
+        .find(|l| l.starts_with(line))
+        .unwrap_or_else(|| panic!("no `{line}` line in the firmware report:\n{report}"));
+    let pat = format!(" {key}=");
+    let at = l.find(&pat).unwrap_or_else(|| panic!("no {key} in `{l}`")) + pat.len();
+    l[at..].split_whitespace().next().unwrap().parse().unwrap()
+}
+
+fn start<S: std::io::Read + std::io::Write>(
+    proto: ProtoOptions,
+    wrap: impl FnOnce(TcpStream) -> S,
+) -> QemuLink<S> {
+    QemuLink::start_wrapped(&QemuOptions { elf: None, proto }, wrap).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn injected_link_faults_are_recovered_and_counted() {
+    let (frames, expected, enabled_at) = reference();
+    let proto = ProtoOptions {
+        reply_timeout: Duration::from_millis(500),
+        max_attempts: 8,
+    };
+    let plan_slot: Arc<Mutex<Option<Arc<Mutex<Plan>>>>> = Arc::default();
+    let slot = Arc::clone(&plan_slot);
+    let mut qemu = start(proto, move |s| {
+        let (injector, plan) = FaultInjector::new(s);
+        *slot.lock().unwrap() = Some(plan);
+        injector
+    });
+    let plan = plan_slot.lock().unwrap().clone().unwrap();
+    let got = replay(&mut qemu, &frames, enabled_at, &mut |k| {
+        if k == enabled_at + 50 {
+            let mut p = plan.lock().unwrap();
+            let (tx, rx) = (p.tx_frames, p.rx_frames);
+            // Device → host: a byte of the ActuationFrame 5 ticks from now.
+            p.rx_corrupt.push((rx + 2 * 5, 2));
+            // Host → device sensor frames 10, 20, 30 ticks from now.
+            p.tx.push((tx + 10, Fault::Corrupt { offset: 5 }));
+            p.tx.push((tx + 20, Fault::Drop));
+            p.tx.push((tx + 30, Fault::Truncate { keep: 8 }));
+        }
+    });
+    let stats = qemu.stats().unwrap();
+    let report = qemu.shutdown().unwrap();
+    let p = plan.lock().unwrap();
+    println!("{report}");
+    println!("host link stats: {stats:?}");
+    println!("injected: tx {:?}, rx {:?}", p.applied, p.rx_applied);
+    assert_eq!(p.applied.len(), 3, "all three host → device faults injected");
+    assert_eq!(p.rx_applied.len(), 1, "the device → host corruption injected");
+    // The run completed with the reference's results.
+    assert_identical(&expected, &got);
+    // Host side: one retransmission per fault; the drop is seen as a
+    // timeout, corruption and truncation as device link reports, the
+    // device → host corruption as a host decoder error.
+    assert_eq!(stats.retransmits, 4, "{stats:?}");
+    assert_eq!(stats.timeouts, 1, "{stats:?}");
+    assert_eq!(stats.device_link_reports, 2, "{stats:?}");
+    assert_eq!(stats.device_link_errors, 2, "{stats:?}");
+    assert_eq!(stats.decoder.errors(), 1, "{stats:?}");
+    assert!(qemu.link_errors() >= 4);
+    // Device side: two undecodable frames, one repeated seq answered from
+    // the cache, and exactly one tick per sensor frame.
+    assert_eq!(report_field(&report, "pil: session", "link_errors"), 2);
+    assert_eq!(report_field(&report, "pil: session", "repeats"), 1);
+    assert_eq!(
+        report_field(&report, "pil: session", "ticks"),
+        frames.len() as u64
+    );
+    assert!(report.contains("QEMU exited: exit status: 0"), "{report}");
+}
+
+/// `host-sim run --link qemu` writes the same samples.csv and summary.json as
+/// the in-process run of the walls scenario with the impedance strategy.
+#[test]
+fn walls_run_through_qemu_matches_in_process() {
+    let base = std::env::temp_dir().join(format!("host-sim-pil-{}", std::process::id()));
+    let run = |link: &str| {
+        let out = base.join(link);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_host-sim"))
+            .args([
+                "run",
+                "--strategy",
+                "impedance",
+                "--scenario",
+                "walls",
+                "--link",
+                link,
+                "--json",
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .expect("host-sim runs");
+        assert!(
+            o.status.success(),
+            "{link}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        out
+    };
+    let (q, i) = (run("qemu"), run("in-process"));
+    let csv_q = std::fs::read(q.join("samples.csv")).unwrap();
+    let csv_i = std::fs::read(i.join("samples.csv")).unwrap();
+    assert!(csv_q == csv_i, "samples.csv differs between QEMU and in-process");
+    let strip = |p: &std::path::Path| {
+        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        let m = v.as_object_mut().unwrap();
+        m.remove("real_time_factor");
+        m.remove("link");
+        v
+    };
+    let (sq, si) = (strip(&q.join("summary.json")), strip(&i.join("summary.json")));
+    assert_eq!(sq, si);
+    assert!(sq["contact_time_s"]["horizontal"].is_number() && sq["contact_time_s"]["vertical"].is_number());
+    let report = std::fs::read_to_string(q.join("firmware_report.txt")).unwrap();
+    println!("{report}");
+    assert!(report.contains("QEMU exited: exit status: 0"), "{report}");
+    let _ = std::fs::remove_dir_all(&base);
+}
