@@ -127,9 +127,9 @@ fn test() -> Result<(), String> {
         &cargo,
         &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
     )?;
-    say("workspace tests (cargo test)");
-    run(&cargo, &["test", "--workspace"])?;
-    say(&format!("no_std build of delta-core for {THUMB}"));
+    say(&format!(
+        "no_std builds of delta-core, delta-proto and delta-controller for {THUMB}"
+    ));
     run(
         &cargo,
         &[
@@ -141,6 +141,22 @@ fn test() -> Result<(), String> {
             THUMB,
         ],
     )?;
+    run(
+        &cargo,
+        &[
+            "build",
+            "-p",
+            "delta-proto",
+            "--no-default-features",
+            "--target",
+            THUMB,
+        ],
+    )?;
+    run(&cargo, &["build", "-p", "delta-controller", "--target", THUMB])?;
+    firmware(&cargo, "stm32f407")?;
+    firmware(&cargo, "qemu")?;
+    say("workspace tests (cargo test), including processor-in-the-loop under QEMU");
+    run(&cargo, &["test", "--workspace"])?;
     say(&format!(
         "all checks passed in {:.0} s",
         start.elapsed().as_secs_f64()
