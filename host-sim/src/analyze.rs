@@ -398,7 +398,8 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, String> {
     // = 0.79 N·m·s/rad of damping per joint, 18 times β.
     let mut plant = Plant::<f64> {
         model: params.model(),
-        ..Plant::default()
+        motor: params.motor,
+        sensor: params.sensor,
     };
     plant.motor.dry_friction_nm = 0.0;
     let x0 = Vector3::from(X0_M);

@@ -4,7 +4,10 @@
 
 use std::path::Path;
 
+use delta_core::control::ControlParams;
 use delta_core::dynamics::{DeltaModel, Inertia, GRAVITY_M_S2};
+use delta_core::motor::MotorParams;
+use delta_core::sensor::SensorParams;
 use delta_core::Geometry;
 use serde::Deserialize;
 
@@ -38,6 +41,19 @@ pub struct Params {
     /// `[world]`: gravity_m_s2.
     #[serde(default)]
     pub world: World,
+    /// `[motor]`: the DC motors and gearboxes (Table 3), for the plant and
+    /// the controller (`delta_core::motor::MotorParams`).
+    #[serde(default)]
+    pub motor: MotorParams<f64>,
+    /// `[sensor]`: the force sensor of the simulated plant
+    /// (`delta_core::sensor::SensorParams`).
+    #[serde(default)]
+    pub sensor: SensorParams<f64>,
+    /// `[control]`: gains, compensators, walls and virtual environment of the
+    /// control laws (`delta_core::control::ControlParams`), in the
+    /// controller's own f32.
+    #[serde(default)]
+    pub control: ControlParams<f32>,
 }
 
 impl Params {
@@ -56,6 +72,8 @@ impl Params {
         })?;
         p.geometry.validate().map_err(|e| e.to_string())?;
         p.model().validate().map_err(|e| e.to_string())?;
+        p.motor.validate().map_err(|e| e.to_string())?;
+        p.control.validate().map_err(|e| e.to_string())?;
         Ok(p)
     }
 
@@ -120,6 +138,23 @@ mod tests {
         assert!(Params::from_toml("[inertia]\nplatform_mass_kg = -0.1\n")
             .unwrap_err()
             .contains("platform_mass_kg"));
+    }
+
+    #[test]
+    fn motor_sensor_and_control_tables() {
+        let p = Params::from_toml(
+            "[motor]\nsupply_v = 24.0\n[sensor]\nmass_kg = 0.03\n[control]\ngravity_compensation = false\n",
+        )
+        .unwrap();
+        assert_eq!(p.motor.supply_v, 24.0);
+        assert_eq!(p.sensor.mass_kg, 0.03);
+        assert!(!p.control.gravity_compensation);
+        assert!(Params::from_toml("[control]\nno_such_gain = 1.0\n")
+            .unwrap_err()
+            .contains("no_such_gain"));
+        assert!(Params::from_toml("[motor]\nresistance_ohm = 0.0\n")
+            .unwrap_err()
+            .contains("resistance_ohm"));
     }
 
     #[test]

@@ -94,9 +94,22 @@ pub fn model_f32(m: &DeltaModel<f64>) -> DeltaModel<f32> {
 /// The watchdog needs host heartbeats, which a lockstep run does not send, so
 /// it is off (`require_heartbeat = false`); the hardware default keeps it on.
 pub fn device_config(params: &Params, rate_hz: f64) -> DeviceConfig {
+    let m = &params.motor;
     DeviceConfig {
         tick_rate_hz: rate_hz as f32,
         model: model_f32(&params.model()),
+        motor: delta_core::motor::MotorParams {
+            gear_ratio: m.gear_ratio as f32,
+            resistance_ohm: m.resistance_ohm as f32,
+            back_emf_v_s_rad: m.back_emf_v_s_rad as f32,
+            torque_constant_nm_a: m.torque_constant_nm_a as f32,
+            viscous_friction_nm_s_rad: m.viscous_friction_nm_s_rad as f32,
+            rotor_inertia_kgm2: m.rotor_inertia_kgm2 as f32,
+            dry_friction_nm: m.dry_friction_nm as f32,
+            supply_v: m.supply_v as f32,
+            friction_smoothing_rad_s: m.friction_smoothing_rad_s as f32,
+        },
+        control: params.control,
         ..delta_controller::wire::pil_config()
     }
 }
@@ -106,7 +119,8 @@ pub fn sim_config(params: &Params, rate_hz: f64, seed: u64) -> SimConfig {
     SimConfig {
         plant: Plant {
             model: params.model(),
-            ..Plant::default()
+            motor: params.motor,
+            sensor: params.sensor,
         },
         control_rate_hz: rate_hz,
         seed,
@@ -325,6 +339,23 @@ pub fn write_outputs(dir: &Path, result: &RunResult, link_name: &str, supply_v: 
     crate::plots::write_all(dir, &result.summary.strategy, &result.samples, supply_v)
 }
 
+/// A device on a link carries its own configuration (the defaults): the host
+/// cannot hand it another model, motor, control parameters or rate.
+fn require_builtin(config: &DeviceConfig, spec: &str) -> Result<(), String> {
+    let builtin = device_config(&Params::default(), 1000.0);
+    if config.model != builtin.model
+        || config.motor != builtin.motor
+        || config.control != builtin.control
+        || config.tick_rate_hz != builtin.tick_rate_hz
+    {
+        return Err(format!(
+            "--link {spec} runs the device's built-in parameters: drop the --params \
+             [geometry]/[inertia]/[world]/[motor]/[control] overrides and --rate-hz"
+        ));
+    }
+    Ok(())
+}
+
 /// Opens the link named by `--link`: `in-process` (software in the loop) or
 /// `qemu` (the firmware in QEMU, processor in the loop).
 pub fn open_link(spec: &str, params: &Params, rate_hz: f64) -> Result<Box<dyn DeviceLink>, String> {
@@ -332,29 +363,13 @@ pub fn open_link(spec: &str, params: &Params, rate_hz: f64) -> Result<Box<dyn De
     match spec {
         "in-process" => Ok(Box::new(InProcess::new(config)?)),
         "qemu" => {
-            // The firmware carries its own configuration (the defaults): the
-            // host cannot hand it another model or rate.
-            let firmware = device_config(&Params::default(), 1000.0);
-            if config.model != firmware.model || config.tick_rate_hz != firmware.tick_rate_hz {
-                return Err(
-                    "--link qemu runs the firmware's built-in parameters: drop --params \
-                            [geometry]/[inertia]/[world] overrides and --rate-hz"
-                        .into(),
-                );
-            }
+            require_builtin(&config, spec)?;
             Ok(Box::new(crate::link::qemu::QemuLink::start(
                 &crate::link::qemu::QemuOptions::default(),
             )?))
         }
         _ if spec == "pty" || spec.starts_with("serial:") => {
-            // The device carries its own configuration, as under QEMU.
-            let firmware = device_config(&Params::default(), 1000.0);
-            if config.model != firmware.model || config.tick_rate_hz != firmware.tick_rate_hz {
-                return Err(format!(
-                    "--link {spec} runs the device's built-in parameters: drop --params \
-                     [geometry]/[inertia]/[world] overrides and --rate-hz"
-                ));
-            }
+            require_builtin(&config, spec)?;
             if spec == "pty" {
                 let wait = crate::link::pty::wait_timeout()?;
                 let options = crate::link::proto_link::ProtoOptions::default();
