@@ -158,36 +158,22 @@ impl Device {
 }
 
 fn telemetry_json(m: &DeviceMsg) -> Value {
-    let DeviceMsg::Telemetry {
-        seq,
-        time_us,
-        theta_rad,
-        x_m,
-        force_n,
-        voltage_v,
-        reference_x_m,
-        reference_force_n,
-        state,
-        fault_flags,
-        overruns,
-    } = *m
-    else {
+    let Some(t) = wire::telemetry_from_wire(m) else {
         return Value::Null;
     };
-    let state_name = wire::telemetry_from_wire(m).map(|t| format!("{:?}", t.state));
     json!({
-        "seq": seq,
-        "time_us": time_us,
-        "theta_rad": theta_rad,
-        "x_m": x_m,
-        "force_n": force_n,
-        "voltage_v": voltage_v,
-        "reference_x_m": reference_x_m,
-        "reference_force_n": reference_force_n,
-        "state": state,
-        "state_name": state_name,
-        "fault_flags": fault_flags,
-        "overruns": overruns,
+        "seq": t.seq,
+        "time_us": t.time_us,
+        "theta_rad": t.theta_rad,
+        "x_m": t.x_m,
+        "force_n": t.force_n,
+        "voltage_v": t.voltage_v,
+        "reference_x_m": t.reference_x_m,
+        "reference_force_n": t.reference_force_n,
+        "state": t.state.code(),
+        "state_name": format!("{:?}", t.state),
+        "fault_flags": t.fault_flags,
+        "overruns": t.overruns,
     })
 }
 

@@ -297,8 +297,8 @@ pub fn simulate(
         eprintln!();
     }
     let walls = Walls {
-        horizontal_z_m: params_wall_z(params),
-        vertical_y_m: params_wall_y(params),
+        horizontal_z_m: f64::from(params.control.walls.horizontal_wall_z_m),
+        vertical_y_m: f64::from(params.control.walls.vertical_wall_y_m),
     };
     let homing_s = activated_at.map_or(0.0, |k| k as f64 * period_s);
     let summary = record::summarise(
@@ -315,14 +315,6 @@ pub fn simulate(
         samples,
         homing_s,
     })
-}
-
-fn params_wall_z(_p: &Params) -> f64 {
-    delta_core::environment::WallScene::<f64>::default().horizontal_wall_z_m
-}
-
-fn params_wall_y(_p: &Params) -> f64 {
-    delta_core::environment::WallScene::<f64>::default().vertical_wall_y_m
 }
 
 /// Writes `samples.csv`, `summary.json` and the plots of a run into `dir`.

@@ -3,36 +3,23 @@
 //! builds the firmware when it is missing.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc::{channel, Receiver};
 use std::time::{Duration, Instant};
 
-const QEMU: &str = "qemu-system-arm";
+// host-sim is a binary crate: its link and sim modules are compiled into
+// this test (as in tests/pil.rs) so QEMU is found, built and started the same
+// way as `--link qemu` does.
+#[allow(dead_code, unused_imports)]
+#[path = "../src/sim/mod.rs"]
+mod sim;
+
+#[allow(dead_code, unused_imports)]
+#[path = "../src/link/mod.rs"]
+mod link;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_host-sim"))
-}
-
-/// The firmware image (built when missing), as `link/qemu.rs` finds it.
-fn firmware() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../firmware/qemu");
-    let elf = dir.join("target/thumbv7em-none-eabihf/release/delta-firmware-qemu");
-    if !elf.exists() {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "--release"])
-            .current_dir(&dir)
-            .env_remove("CARGO_TARGET_DIR")
-            .env_remove("CARGO_BUILD_TARGET")
-            .env_remove("RUSTFLAGS")
-            .env_remove("CARGO_ENCODED_RUSTFLAGS")
-            .status()
-            .expect("run cargo to build the QEMU firmware");
-        assert!(status.success(), "building the QEMU firmware failed: {status}");
-    }
-    assert!(elf.exists(), "no firmware at {}", elf.display());
-    elf
 }
 
 /// QEMU with the firmware, UART0 on `serial`; its output lines.
@@ -43,33 +30,9 @@ struct Qemu {
 
 impl Qemu {
     fn start(serial: &str) -> Self {
-        match Command::new(QEMU).arg("--version").output() {
-            Ok(_) => {}
-            Err(e) => panic!("{QEMU} is needed by these tests and cannot be run ({e}): install it with `apt-get install qemu-system-arm`"),
-        }
-        let elf = firmware();
-        let mut child = Command::new(QEMU)
-            .args([
-                "-cpu",
-                "cortex-m4",
-                "-machine",
-                "mps2-an386",
-                "-nographic",
-                "-monitor",
-                "none",
-            ])
-            .args([
-                "-semihosting-config",
-                "enable=on,target=native",
-                "-icount",
-                "shift=0",
-            ])
-            .args(["-serial", serial])
-            .arg("-kernel")
-            .arg(&elf)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+        link::qemu::check_qemu().unwrap_or_else(|e| panic!("these tests need QEMU: {e}"));
+        let elf = link::qemu::locate_or_build_firmware().unwrap_or_else(|e| panic!("{e}"));
+        let mut child = link::qemu::qemu_command(&elf, serial)
             .spawn()
             .expect("start qemu");
         let (tx, lines) = channel();

@@ -666,9 +666,10 @@ impl<T: RealField + Copy> LeadLag<T> {
         Self::from_time_constants(real(79100.0), real(0.021), real(0.003))
     }
 
-    /// Position compensator of the Y direction, (7.2.5)+(7.2.7).
+    /// Position compensator of the Y direction, (7.2.5)+(7.2.7): printed
+    /// identical to X's (7.2.4).
     pub fn position_y() -> Self {
-        Self::from_time_constants(real(79100.0), real(0.021), real(0.003))
+        Self::position_x()
     }
 
     /// Position compensator of the Z direction, (7.2.6)+(7.2.7).
@@ -693,9 +694,10 @@ impl<T: RealField + Copy> LeadLag<T> {
         Self::from_time_constants(real(220.0), real(0.002), real(0.0003))
     }
 
-    /// Force compensator of the Y direction, (7.3.5)+(7.3.7); see [`Self::force_x`].
+    /// Force compensator of the Y direction, (7.3.5)+(7.3.7): printed
+    /// identical to X's (7.3.4); see [`Self::force_x`].
     pub fn force_y() -> Self {
-        Self::from_time_constants(real(220.0), real(0.002), real(0.0003))
+        Self::force_x()
     }
 
     /// Force compensator of the Z direction, (7.3.6)+(7.3.7): τ_z = 0.0018 s.

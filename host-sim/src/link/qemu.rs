@@ -124,6 +124,36 @@ pub fn check_qemu() -> Result<(), String> {
     }
 }
 
+/// `qemu-system-arm` for the firmware `elf` on `mps2-an386`, UART0 on
+/// `serial` (a `-serial` argument: `tcp:...`, `pty`, a device path),
+/// semihosting on, deterministic instruction counting (`-icount shift=0`,
+/// so the SysTick tick cost is exact), stdio piped.
+pub fn qemu_command(elf: &Path, serial: &str) -> Command {
+    let mut c = Command::new(QEMU);
+    c.args([
+        "-cpu",
+        "cortex-m4",
+        "-machine",
+        "mps2-an386",
+        "-nographic",
+        "-monitor",
+        "none",
+    ])
+    .args([
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-icount",
+        "shift=0",
+    ])
+    .args(["-serial", serial])
+    .arg("-kernel")
+    .arg(elf)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
+    c
+}
+
 /// Settings of a [`QemuLink`].
 #[derive(Debug, Clone, Default)]
 pub struct QemuOptions {
@@ -180,29 +210,7 @@ impl<S: std::io::Read + std::io::Write> QemuLink<S> {
             None => locate_or_build_firmware()?,
         };
         let port = free_port()?;
-        let mut child = Command::new(QEMU)
-            .args([
-                "-cpu",
-                "cortex-m4",
-                "-machine",
-                "mps2-an386",
-                "-nographic",
-                "-monitor",
-                "none",
-            ])
-            .args([
-                "-semihosting-config",
-                "enable=on,target=native",
-                "-icount",
-                "shift=0",
-            ])
-            .arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{port},server=on,wait=on"))
-            .arg("-kernel")
-            .arg(&elf)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+        let mut child = qemu_command(&elf, &format!("tcp:127.0.0.1:{port},server=on,wait=on"))
             .spawn()
             .map_err(|e| format!("cannot start {QEMU}: {e}"))?;
         let stdout = collect(child.stdout.take());
