@@ -1,0 +1,39 @@
+//! The logic of the STM32F407 board firmware that can be written without
+//! registers, so that it is unit-tested on the host: the firmware
+//! (`../src`) only moves values between these functions and the
+//! peripherals.
+//!
+//! * [`dma`]: DMA buffers shared with a stream, the stream flag layout.
+//! * [`rx_ring`]: reading a circular receive DMA stream (USART RX).
+//! * [`tx_queue`]: the transmit queue sent by DMA in contiguous chunks.
+//! * [`direction`]: glitch-free direction changes of a sign/magnitude
+//!   H-bridge behind preloaded compare registers.
+//! * [`encoder`]: 16/32-bit counter extension, timer input-filter times.
+//! * [`force`]: oversampled force ADC: means, tare, VDDA.
+//! * [`iwdg`]: independent watchdog prescaler/reload for a timeout.
+//! * [`timing`]: timer periods (centre-aligned PWM, tick), USART baud divider.
+//! * [`monitor`]: tick overruns from the pending flag, data staleness,
+//!   button debouncing, the board's own fault conditions.
+//! * [`homing`]: when the board lets the controller start homing.
+//! * [`crash`]: the record a fault handler leaves for the next boot.
+//!
+//! Register-level facts are cited from the STM32F405/407 reference manual
+//! RM0090 (Rev 19) and the STM32F407 datasheet DS8626.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod crash;
+pub mod direction;
+pub mod dma;
+pub mod encoder;
+pub mod force;
+pub mod homing;
+pub mod iwdg;
+pub mod monitor;
+pub mod rx_ring;
+pub mod timing;
+pub mod tx_queue;
