@@ -1,5 +1,5 @@
-//! The host link's board side: what travels between the tasks, the
-//! transmit byte queue, and the board's own replies. The messages and their
+//! The host link's board side: what travels between the tasks and the
+//! board's own replies (the bytes move in `serial.rs`). The messages and their
 //! payloads are `delta_proto`'s (shared with the controller, the QEMU
 //! firmware and the host).
 
@@ -58,63 +58,5 @@ pub fn outgoing_msg(out: &Outgoing) -> DeviceMsg {
         Outgoing::Applied(seq, command) => DeviceMsg::Applied { seq, command },
         Outgoing::Refused(seq, command, reason) => DeviceMsg::Refused { seq, command, reason },
         Outgoing::LinkError(errors) => DeviceMsg::LinkError { errors },
-    }
-}
-
-/// Transmit byte queue between the telemetry task (producer, whole frames)
-/// and the USART2 interrupt (consumer, one byte per TXE).
-pub struct TxQueue<const N: usize> {
-    buf: [u8; N],
-    head: usize,
-    len: usize,
-    /// Frames dropped because the queue was full.
-    pub dropped_frames: u32,
-}
-
-impl<const N: usize> TxQueue<N> {
-    /// An empty queue.
-    pub const fn new() -> Self {
-        Self {
-            buf: [0; N],
-            head: 0,
-            len: 0,
-            dropped_frames: 0,
-        }
-    }
-
-    /// Appends the whole `frame`, or nothing (and counts a drop) when it
-    /// does not fit: a partial frame would only cost the host a resync.
-    pub fn push_frame(&mut self, frame: &[u8]) -> bool {
-        if N - self.len < frame.len() {
-            self.dropped_frames = self.dropped_frames.wrapping_add(1);
-            return false;
-        }
-        for &b in frame {
-            self.buf[(self.head + self.len) % N] = b;
-            self.len += 1;
-        }
-        true
-    }
-
-    /// Takes the oldest byte.
-    pub fn pop(&mut self) -> Option<u8> {
-        if self.len == 0 {
-            return None;
-        }
-        let b = self.buf[self.head];
-        self.head = (self.head + 1) % N;
-        self.len -= 1;
-        Some(b)
-    }
-
-    /// True when nothing is queued.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-}
-
-impl<const N: usize> Default for TxQueue<N> {
-    fn default() -> Self {
-        Self::new()
     }
 }

@@ -1,123 +1,205 @@
 //! delta-haptics firmware for an STM32F407 board (STM32F4-Discovery class).
 //!
-//! Thin board code: the pins ([`pins`]), the adaptors to the controller's
-//! hardware traits ([`board`]), the link plumbing ([`link`]) and the RTIC v2
-//! task set below. All control logic is `delta_controller::Device`.
+//! Thin board code: the pins ([`pins`]), the peripherals as the controller's
+//! hardware traits ([`pwm`], [`encoders`], [`force_adc`]), the link
+//! ([`serial`], [`link`]), the safety net ([`safe_state`], [`watchdog`],
+//! [`clocks`]) and the RTIC v2 task set below. All control logic is
+//! `delta_controller::Device`; the board's own logic is in the host-tested
+//! crate `delta_board_logic` (`logic/`).
 //!
 //! # Tasks and priorities (NVIC: 4 bits, RTIC priorities 1 = lowest)
 //!
-//! | task        | kind                         | prio | does                                                      |
-//! |-------------|------------------------------|------|-----------------------------------------------------------|
-//! | `tick`      | hardware, TIM7 update, 1 kHz | 4    | `Device::poll_tick(now_us)`: encoders, ADC, law, PWM; hands every 20th telemetry record and fault entries to `telemetry` |
-//! | `usart2`    | hardware, USART2 RXNE/TXE    | 3    | RX bytes → `HostDecoder` → command channel; TX queue → DR |
-//! | TIM5 (HAL)  | monotonic overflow interrupt | 2    | keeps the 64-bit µs clock (`Mono`, TIM5 at 1 MHz)          |
-//! | `telemetry` | software (async)             | 2    | frames `DeviceMsg`s (postcard + CRC + COBS) into the TX queue |
-//! | `commands`  | software (async)             | 1    | `HelloReply`; `Device::handle(cmd)` under the device lock |
-//! | `status`    | software (async)             | 1    | blinks the green LED, logs a status line each second       |
+//! | task        | kind                           | prio | does                                                      |
+//! |-------------|--------------------------------|------|-----------------------------------------------------------|
+//! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; `Heartbeat` and `EmergencyStop` are flagged for the tick at once; messages → `commands` |
+//! | `tx_dma`    | hardware: DMA1 stream 6 complete | 5  | next chunk of the TX queue to the DMA                    |
+//! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board faults, `Device::poll_tick`, output gate, telemetry hand-off, overrun count, watchdog feed |
+//! | TIM5 (HAL)  | monotonic interrupt            | 2    | keeps the 64-bit µs clock (`Mono`, TIM5 at 1 MHz)          |
+//! | `telemetry` | software (async)               | 2    | frames `DeviceMsg`s (postcard + CRC + COBS) into the TX queue |
+//! | `commands`  | software (async)               | 1    | `HelloReply`; plan / prepare / commit of each command, acknowledged by sequence number |
+//! | `status`    | software (async)               | 1    | blinks the green LED, logs a status line each second       |
 //!
-//! The tick is the highest priority, so nothing but the short critical
-//! sections of the channels (a few instructions with interrupts masked)
-//! can delay it — except one deliberate case:
+//! **Nothing starves the link.** Bytes arrive by DMA whatever the CPU does;
+//! the drain runs above the tick and shares nothing with it but two atomic
+//! flags (heartbeat, emergency stop) and the command channel's short
+//! critical sections, so neither the tick nor the `device` lock can delay
+//! it. An emergency stop reaches the controller at the next tick (≤ 1 ms)
+//! even while `commands` is busy preparing a control law.
 //!
 //! **Commands hold the tick's lock only for copies.** `commands` takes the
 //! `device` lock (which raises it to the tick's priority) twice per
 //! command: once to copy the app's [`delta_controller::Planner`], once to
-//! commit the prepared result. The expensive part — building a control law
-//! for `Enable` or a gain change, the modal design linearises the plant —
+//! commit the prepared result. The expensive part (building a control law)
 //! runs in [`delta_controller::Planner::prepare`] between the two, at the
-//! task's own low priority, while the tick keeps running. `commands` logs
-//! how long each lock was held. Every command is acknowledged
-//! (`Applied`/`Refused`) with its sequence number; a repeated number is
-//! answered again without applying the command twice.
+//! task's own priority.
 //!
-//! # Clocks
-//! HSE 8 MHz → SYSCLK 168 MHz, APB1 42 MHz (timers 84 MHz), APB2 84 MHz
-//! (timers 168 MHz). `now_us` is TIM5 counting at 1 MHz, extended to 64
-//! bits by the HAL's RTIC monotonic (`MonoTimerUs`).
+//! # Safety design
+//! See the README's "Safety" section: outputs off on panic / HardFault /
+//! NMI / unexpected interrupt then reset ([`safe_state`]); IWDG fed at the
+//! end of every tick ([`watchdog`]); TIM1 break input from the driver fault
+//! line and the E-stop loop ([`pwm`]); debugger halt freezes TIM1 and the
+//! IWDG; bounded HSE start with the clock security system ([`clocks`]);
+//! homing only on an explicit start ([`HOMING_START`]).
 //!
 //! # `unsafe`
-//! The crate denies `unsafe_code`; none is written here. The RTIC macro's
-//! generated code and the HAL use `unsafe` internally (vector table, NVIC,
-//! register access) in their own crates or with their own allows.
+//! Denied crate-wide. Allowed only in [`safe_state`] (fault handlers and the
+//! crash record), [`dma`] (stream addresses, flag registers), [`pwm`]
+//! (the legs' compare registers) and [`force_adc`] (sequence registers, the
+//! factory calibration), each block with its reason.
 #![no_std]
 #![no_main]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 use defmt_rtt as _;
-use panic_probe as _;
 
-pub mod board;
+pub mod clocks;
+pub mod dma;
+pub mod encoders;
+pub mod force_adc;
 pub mod link;
 pub mod pins;
+pub mod pwm;
+pub mod safe_state;
+pub mod serial;
+pub mod tick_timer;
+pub mod watchdog;
 
+use delta_board_logic::homing::HomingStart;
 use stm32f4xx_hal::pac;
 
 /// The 1 MHz monotonic clock on TIM5 (32-bit counter, 64-bit extended).
 pub type Mono = stm32f4xx_hal::timer::MonoTimerUs<pac::TIM5>;
 
+/// What lets the controller leave Boot and home (which moves the arms).
+///
+/// **Interim**: the protocol has no `Command::Home` yet, and the
+/// controller starts homing on its first tick. Until both land, the board
+/// holds the controller in Boot until a person presses the user button B1
+/// for [`HOME_BUTTON_HOLD_TICKS`]. Once the controller waits in Boot for
+/// `Command::Home` by itself, this becomes [`HomingStart::AtPowerUp`]
+/// (the board no longer holds anything) and the host's command starts it.
+pub const HOMING_START: HomingStart = HomingStart::UserButton;
+
+/// Ticks the home button must be held: 0.5 s.
+pub const HOME_BUTTON_HOLD_TICKS: u32 = 500;
+
+/// In the controller's Fault state the drivers stay enabled (PE15 high)
+/// with every PWM output held low: sign/magnitude drivers then short the
+/// windings through their low sides (the electrical brake of the safe
+/// state). `false` disables them instead (coast).
+pub const BRAKE_IN_FAULT: bool = true;
+
+/// Consecutive tick overruns that raise a board fault.
+pub const OVERRUN_FAULT_AFTER: u32 = 5;
+
+/// Ticks without a new force scan before the force ADC counts as stalled
+/// (two scans buffers complete per tick when it runs).
+pub const FORCE_STALE_TICKS: u32 = 3;
+
+/// Buffers (ticks) averaged by the boot tare of the force sensor.
+pub const TARE_BUFFERS: u16 = 64;
+
 #[rtic::app(device = stm32f4xx_hal::pac, peripherals = true, dispatchers = [SPI2, SPI3])]
 mod app {
-    use core::sync::atomic::{AtomicU32, Ordering};
+    use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
-    use delta_controller::{App, Config, Device, State};
-    use delta_proto::{encode_device, DeviceSpec, HostDecoder, HostMsg, ProtoError, StateId, MAX_FRAME};
+    use delta_board_logic::homing::BootHold;
+    use delta_board_logic::monitor::{BoardConditions, BoardFault, Freshness, HeldButton, OverrunCounter};
+    use delta_controller::{App, Config, Device, FaultKind, State};
+    use delta_proto::{
+        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, Telemetry,
+        MAX_FRAME,
+    };
     use rtic_sync::channel::{Receiver, Sender};
     use rtic_sync::make_channel;
     use rtic_time::Monotonic as _;
-    use stm32f4xx_hal::adc::config::{AdcConfig, Clock};
-    use stm32f4xx_hal::adc::Adc;
     use stm32f4xx_hal::prelude::*;
-    use stm32f4xx_hal::qei::Qei;
-    use stm32f4xx_hal::serial::{self, Serial};
-    use stm32f4xx_hal::timer::{CounterHz, Event, Flag};
+    use stm32f4xx_hal::rcc::{Enable, Reset};
 
-    use super::{pac, Mono};
-    use crate::board::{Encoder, ForceAdc, LegEncoder, Motor};
-    use crate::link::{self, Incoming, Outgoing, TxQueue, TELEMETRY_DECIMATION, TICK_RATE_HZ};
-    use crate::pins::{self, AliveLed, FaultLed, MotorEnablePin, Pins, Ports};
+    use super::{
+        pac, Mono, BRAKE_IN_FAULT, FORCE_STALE_TICKS, HOME_BUTTON_HOLD_TICKS, HOMING_START,
+        OVERRUN_FAULT_AFTER, TARE_BUFFERS,
+    };
+    use crate::clocks::{self, Source};
+    use crate::dma::{IntoController, Stream};
+    use crate::encoders::LegEncoder;
+    use crate::force_adc::{ForceAdc, LatchedForce};
+    use crate::link::{self, Incoming, Outgoing, TELEMETRY_DECIMATION, TICK_RATE_HZ};
+    use crate::pins::{self, AliveLed, FaultLed, HomeButton, MotorEnablePin, Pins, Ports};
+    use crate::pwm::{Motor, Pwm};
+    use crate::serial::{self, SerialRx, SerialTx};
+    use crate::tick_timer::TickTimer;
+    use crate::watchdog::{self, Watchdog};
+    use crate::{force_adc, safe_state};
 
     /// The device as wired on this board.
-    pub type Dev = Device<LegEncoder, Motor, ForceAdc>;
+    pub type Dev = Device<LegEncoder, Motor, LatchedForce>;
 
     const CMD_CAPACITY: usize = 8;
     const OUT_CAPACITY: usize = 8;
-    /// Transmit queue: room for ≈ 5 telemetry frames (≈ 100 bytes each).
-    const TX_QUEUE: usize = 512;
 
+    /// A `Heartbeat` arrived (set by the RX drain, taken by the tick).
+    static HEARTBEAT: AtomicBool = AtomicBool::new(false);
+    /// An `EmergencyStop` arrived (set by the RX drain, taken by the tick;
+    /// cleared by `commands` when it commits the same command).
+    static ESTOP: AtomicBool = AtomicBool::new(false);
     /// Longest tick so far (poll_tick + hand-off), µs.
     static TICK_MAX_US: AtomicU32 = AtomicU32::new(0);
+    /// Tick overruns (TIM7 UIF set again at the end of a tick).
+    static OVERRUNS: AtomicU32 = AtomicU32::new(0);
     /// Telemetry/fault records the tick could not hand off (channel full).
     static OUT_DROPPED: AtomicU32 = AtomicU32::new(0);
-    /// Serial receive errors (overrun, framing, noise, parity).
+    /// Serial line errors (framing, noise, overrun) and RX DMA errors.
     static RX_ERRORS: AtomicU32 = AtomicU32::new(0);
     /// Frames the decoder rejected (CRC, COBS, postcard, version).
     static FRAME_ERRORS: AtomicU32 = AtomicU32::new(0);
-    /// Messages decoded and handed to `commands`.
+    /// Messages decoded.
     static FRAMES_OK: AtomicU32 = AtomicU32::new(0);
+    /// Messages dropped because `commands` was behind (channel full).
+    static CMD_DROPPED: AtomicU32 = AtomicU32::new(0);
+    /// Force ADC restarts after an overrun or DMA error.
+    static ADC_RESTARTS: AtomicU32 = AtomicU32::new(0);
 
-    /// USART2 transmit side shared by `telemetry` (producer) and `usart2`.
-    pub struct TxLink {
-        tx: serial::Tx<pac::USART2>,
-        queue: TxQueue<TX_QUEUE>,
+    /// The receive side shared by the two RX interrupts (same priority).
+    #[derive(Debug)]
+    pub struct RxSide {
+        serial: SerialRx,
+        decoder: HostDecoder<MAX_FRAME>,
+        cmd_tx: Sender<'static, Incoming, CMD_CAPACITY>,
+    }
+
+    /// The tick's own peripherals and monitors.
+    #[derive(Debug)]
+    pub struct TickParts {
+        timer: TickTimer,
+        pwm: Pwm,
+        watchdog: Watchdog,
+        motor_enable: MotorEnablePin,
+        force: ForceAdc,
+        home_button: HomeButton,
+        home_press: HeldButton,
+        boot_hold: BootHold,
+        force_fresh: Freshness,
+        overruns: OverrunCounter,
+        out: Sender<'static, Outgoing, OUT_CAPACITY>,
+        decimation: u32,
+        was_fault: bool,
+        held_seq: u32,
     }
 
     #[shared]
     struct Shared {
         device: Dev,
-        tx: TxLink,
+        tx: SerialTx,
+        rx: RxSide,
     }
 
     #[local]
     struct Local {
-        tick_timer: CounterHz<pac::TIM7>,
-        motor_enable: MotorEnablePin,
-        out_tick: Sender<'static, Outgoing, OUT_CAPACITY>,
+        tick: TickParts,
         out_cmd: Sender<'static, Outgoing, OUT_CAPACITY>,
         out_rx: Receiver<'static, Outgoing, OUT_CAPACITY>,
-        rx: serial::Rx<pac::USART2>,
-        decoder: HostDecoder<MAX_FRAME>,
-        cmd_tx: Sender<'static, Incoming, CMD_CAPACITY>,
         cmd_rx: Receiver<'static, Incoming, CMD_CAPACITY>,
         alive_led: AliveLed,
         fault_led: FaultLed,
@@ -128,7 +210,24 @@ mod app {
         let dp = cx.device;
         let mut core = cx.core;
 
-        // Keep the debug port (RTT) readable while the core sleeps in WFI.
+        // 1. The H-bridge inputs low before anything else (port E first).
+        let e = dp.GPIOE.split();
+        let pins = Pins::new(Ports {
+            e,
+            a: dp.GPIOA.split(),
+            b: dp.GPIOB.split(),
+            c: dp.GPIOC.split(),
+            d: dp.GPIOD.split(),
+        });
+
+        // 2. The watchdog covers the rest of init (≈ 2 s).
+        let mut watchdog = Watchdog::start(dp.IWDG);
+
+        // 3. A debugger halt stops TIM1 (outputs off) and the IWDG
+        //    (RM0090 §38.16.3-38.16.4 DBGMCU_APB1_FZ / APB2_FZ); the debug
+        //    port stays readable in WFI (DBGMCU_CR).
+        dp.DBGMCU.apb1_fz().modify(|_, w| w.dbg_iwdg_stop().set_bit());
+        dp.DBGMCU.apb2_fz().modify(|_, w| w.dbg_tim1_stop().set_bit());
         dp.DBGMCU.cr().modify(|_, w| {
             w.dbg_sleep()
                 .set_bit()
@@ -138,149 +237,189 @@ mod app {
                 .set_bit()
         });
 
-        let rcc = dp.RCC.constrain();
-        let clocks = rcc
-            .cfgr
-            .use_hse(8.MHz())
-            .sysclk(168.MHz())
-            .pclk1(42.MHz())
-            .pclk2(84.MHz())
-            .freeze();
+        // 4. Why the previous run ended (RM0090 §7.3.21 RCC_CSR), then clear.
+        let csr = dp.RCC.csr().read();
+        let (watchdog_reset, software_reset, pin_reset, power_on) = (
+            csr.wdgrstf().bit_is_set(),
+            csr.sftrstf().bit_is_set(),
+            csr.padrstf().bit_is_set(),
+            csr.porrstf().bit_is_set(),
+        );
+        dp.RCC.csr().modify(|_, w| w.rmvf().set_bit());
+        defmt::info!(
+            "reset cause: watchdog {} software {} pin {} power-on {}",
+            watchdog_reset,
+            software_reset,
+            pin_reset,
+            power_on
+        );
+        if let Some(record) = safe_state::take_crash_record() {
+            defmt::error!(
+                "previous run ended in {}: words {:#010x}, file {}",
+                defmt::Debug2Format(&record.kind),
+                record.words,
+                safe_state::panic_file(&record).unwrap_or("-")
+            );
+        }
 
-        let pins = Pins::new(Ports {
-            a: dp.GPIOA.split(),
-            b: dp.GPIOB.split(),
-            c: dp.GPIOC.split(),
-            d: dp.GPIOD.split(),
-            e: dp.GPIOE.split(),
-        });
+        // 5. Peripheral clocks (RM0090 §7.3.10-7.3.14), each reset once.
+        {
+            let rcc: &pac::rcc::RegisterBlock = &dp.RCC;
+            pac::TIM1::enable(rcc);
+            pac::TIM1::reset(rcc);
+            pac::TIM8::enable(rcc);
+            pac::TIM8::reset(rcc);
+            pac::TIM2::enable(rcc);
+            pac::TIM2::reset(rcc);
+            pac::TIM3::enable(rcc);
+            pac::TIM3::reset(rcc);
+            pac::TIM7::enable(rcc);
+            pac::TIM7::reset(rcc);
+            pac::ADC1::enable(rcc);
+            pac::ADC1::reset(rcc);
+            pac::USART2::enable(rcc);
+            pac::USART2::reset(rcc);
+            pac::DMA1::enable(rcc);
+            pac::DMA1::reset(rcc);
+            pac::DMA2::enable(rcc);
+            pac::DMA2::reset(rcc);
+        }
+
+        // 6. Clocks: bounded HSE start, CSS, PLL.
+        let (clocks, source) = clocks::setup(dp.RCC);
+        match source {
+            Source::Hse => defmt::info!("clock: HSE 8 MHz crystal, clock security system on"),
+            Source::Hsi => defmt::warn!("clock: the HSE crystal did not start in time; running from the HSI"),
+        }
+        if clocks.timclk2().raw() != crate::pwm::TIMER_HZ
+            || clocks.timclk1().raw() != crate::tick_timer::TIMER_HZ
+            || clocks.pclk1().raw() != serial::PCLK1_HZ
+        {
+            defmt::error!("clock tree differs from the one the timers were computed for");
+        }
+
         let Pins {
-            encoders,
-            pwm,
             dir,
             mut motor_enable,
+            pwm,
+            unused_pwm: _,
+            break_in: _,
+            home_button,
+            encoders: _,
             force,
             link: link_pins,
             alive_led,
             fault_led,
         } = pins;
-        motor_enable.set_low();
 
-        // Encoders: three timers in encoder mode 3 (×4).
-        let encoders = [
-            LegEncoder::Tim2(Encoder::new(Qei::new(dp.TIM2, encoders.enc0))),
-            LegEncoder::Tim3(Encoder::new(Qei::new(dp.TIM3, encoders.enc1))),
-            LegEncoder::Tim8(Encoder::new(Qei::new(dp.TIM8, encoders.enc2))),
-        ];
-
-        // H-bridges: TIM1 CH1..CH3 at 20 kHz, duty 0, + direction pins.
-        let (_pwm_manager, (ch1, ch2, ch3, _ch4)) = dp.TIM1.pwm_hz(pins::PWM_FREQUENCY_HZ.Hz(), &clocks);
-        let mut ch1 = ch1.with(pwm.0);
-        let mut ch2 = ch2.with(pwm.1);
-        let mut ch3 = ch3.with(pwm.2);
-        ch1.set_duty(0);
-        ch2.set_duty(0);
-        ch3.set_duty(0);
-        ch1.enable();
-        ch2.enable();
-        ch3.enable();
-        let [d0, d1, d2] = dir;
-        let inv = pins::MOTOR_INVERTED;
+        // 7. TIM1: idle levels and break first, then the pins, MOE.
+        let (pwm, _pwm_pins) = Pwm::setup(dp.TIM1, pwm);
+        if !pwm.outputs_enabled() {
+            defmt::warn!("TIM1 break input (PB12) is active: E-stop pressed or loop open; outputs stay off");
+        }
         let spec = DeviceSpec::<f32>::default();
         let full = spec.duty_full_scale;
+        let inv = pins::MOTOR_INVERTED;
+        let [d0, d1, d2] = dir;
         let motors = [
-            Motor::new(ch1.erase(), d0, inv[0], full),
-            Motor::new(ch2.erase(), d1, inv[1], full),
-            Motor::new(ch3.erase(), d2, inv[2], full),
+            Motor::new(0, d0, inv[0], full),
+            Motor::new(1, d1, inv[1], full),
+            Motor::new(2, d2, inv[2], full),
         ];
 
-        // Force sensor: ADC1 at PCLK2/4 = 21 MHz (≤ 36 MHz), tare at boot.
-        let adc = Adc::adc1(dp.ADC1, true, AdcConfig::default().clock(Clock::Pclk2_div_4));
-        let mut force = ForceAdc::new(adc, force);
-        defmt::info!(
-            "ADC VDDA {} mV: one count = {} uV",
-            force.vdda_mv(),
-            force.vdda_mv() * 1000 / 4096
-        );
-        let (zero, tared) = force.tare(64);
+        // 8. Encoders.
+        let encoders = LegEncoder::setup(dp.TIM2, dp.TIM3, dp.TIM8);
+
+        // 9. Force sensor: triggered scans by DMA (TIM1 is running), tare.
+        let dma1 = dp.DMA1.controller();
+        let dma2 = dp.DMA2.controller();
+        let (mut force_adc, vdda) = ForceAdc::setup(dp.ADC1, dp.ADC_COMMON, Stream::new(dma2, 0), force);
+        match vdda {
+            Some(mv) => defmt::info!("ADC VDDA {} mV: one count = {} uV", mv, mv * 1000 / 4096),
+            None => defmt::warn!("ADC VDDA measurement failed"),
+        }
+        let (zero, tared) = force_adc.tare(TARE_BUFFERS);
         if tared {
             defmt::info!("force sensor tared at {} counts", zero);
         } else {
             defmt::warn!(
-                "force sensor tare rejected (handle loaded or amplifier off?); using {}",
+                "force sensor tare rejected (handle loaded, amplifier off or no scans); using {}",
                 zero
             );
         }
 
+        // 10. The controller.
         let mut config = Config {
             tick_rate_hz: TICK_RATE_HZ as f32,
             ..Config::default()
         };
-        // The board's samples are signed counts around the measured tare
-        // (ForceAdc), on a 12-bit ADC: ±2048 counts at most.
+        // Signed counts around the measured tare, 12-bit ADC: ±2048 at most.
         config.spec.force_saturation_counts = 2048;
         let app = match App::new(config) {
             Ok(app) => app,
             Err(e) => defmt::panic!("invalid controller config: {}", defmt::Display2Format(&e)),
         };
-        let device = Device::new(app, encoders, motors, force);
+        let device = Device::new(app, encoders, motors, LatchedForce);
 
-        // now_us: TIM5 at 1 MHz.
+        // 11. now_us: TIM5 at 1 MHz.
         let _mono: Mono = dp.TIM5.monotonic_us(&mut core.NVIC, &clocks);
 
-        // Host link: USART2 8N1, RX interrupt on; TX interrupt when queued.
-        let serial = match Serial::new(
-            dp.USART2,
-            link_pins,
-            serial::Config::default().baudrate(pins::LINK_BAUD.bps()),
-            &clocks,
-        ) {
-            Ok(s) => s,
-            Err(_) => defmt::panic!("USART2 config rejected"),
-        };
-        let (tx, mut rx) = serial.split();
-        rx.listen();
-
+        // 12. Host link, both directions on DMA.
+        let (serial_rx, serial_tx) =
+            serial::setup(dp.USART2, link_pins, Stream::new(dma1, 5), Stream::new(dma1, 6));
         let (cmd_tx, cmd_rx) = make_channel!(Incoming, CMD_CAPACITY);
         let (out_tick, out_rx) = make_channel!(Outgoing, OUT_CAPACITY);
         let out_cmd = out_tick.clone();
 
-        // The control tick: TIM7 update at the tick rate.
-        let mut tick_timer = dp.TIM7.counter_hz(&clocks);
-        if tick_timer.start(TICK_RATE_HZ.Hz()).is_err() {
-            defmt::panic!("TIM7 cannot run at {} Hz", TICK_RATE_HZ);
-        }
-        tick_timer.listen(Event::Update);
-
         if commands::spawn().is_err() || telemetry::spawn().is_err() || status::spawn().is_err() {
             defmt::panic!("software task already spawned");
         }
+
+        // 13. Drivers on (Idle/Boot: zero duty, braking), watchdog to its
+        //     run timeout, then the tick.
         motor_enable.set_high();
+        if !watchdog.configure(watchdog::RUN) {
+            defmt::error!("IWDG did not accept the run timeout");
+        }
+        let timer = TickTimer::start(dp.TIM7);
         defmt::info!(
-            "delta-firmware-stm32f407 {}: tick {} Hz, link {} Bd, telemetry every {} ticks",
+            "delta-firmware-stm32f407 {}: tick {} Hz, link {} Bd (DMA), telemetry every {} ticks, homing starts on {}",
             link::FIRMWARE_VERSION,
             TICK_RATE_HZ,
             pins::LINK_BAUD,
-            TELEMETRY_DECIMATION
+            TELEMETRY_DECIMATION,
+            defmt::Debug2Format(&HOMING_START)
         );
 
         (
             Shared {
                 device,
-                tx: TxLink {
-                    tx,
-                    queue: TxQueue::new(),
+                tx: serial_tx,
+                rx: RxSide {
+                    serial: serial_rx,
+                    decoder: HostDecoder::new(),
+                    cmd_tx,
                 },
             },
             Local {
-                tick_timer,
-                motor_enable,
-                out_tick,
+                tick: TickParts {
+                    timer,
+                    pwm,
+                    watchdog,
+                    motor_enable,
+                    force: force_adc,
+                    home_button,
+                    home_press: HeldButton::new(),
+                    boot_hold: BootHold::new(),
+                    force_fresh: Freshness::new(),
+                    overruns: OverrunCounter::new(),
+                    out: out_tick,
+                    decimation: 0,
+                    was_fault: false,
+                    held_seq: 0,
+                },
                 out_cmd,
                 out_rx,
-                rx,
-                decoder: HostDecoder::new(),
-                cmd_tx,
                 cmd_rx,
                 alive_led,
                 fault_led,
@@ -295,43 +434,119 @@ mod app {
         }
     }
 
-    /// The control tick (highest priority).
-    #[task(
-        binds = TIM7,
-        priority = 4,
-        shared = [device],
-        local = [tick_timer, motor_enable, out_tick, n: u32 = 0, was_fault: bool = false]
-    )]
+    /// The wire fault code of a board fault (the controller holds it as
+    /// an emergency stop until it has kinds of its own for these).
+    fn board_fault_code(fault: BoardFault) -> FaultCode {
+        match fault {
+            BoardFault::HardwareBreak => FaultCode::EmergencyStop,
+            BoardFault::ForceAdcStalled => FaultCode::ForceSensor,
+            BoardFault::TickOverruns => FaultCode::Overrun,
+        }
+    }
+
+    /// Telemetry of a tick in which the controller is held in Boot: no
+    /// position (not homed), zero drive, the measured force.
+    fn held_telemetry(app: &App, seq: u32, now_us: u64, force_counts: [i16; 3]) -> Telemetry {
+        let spec = &app.config().spec;
+        let force = [0, 1, 2].map(|i| spec.force_n(force_counts[i], spec.force_zero_counts[i]));
+        Telemetry {
+            seq,
+            time_us: now_us,
+            theta_rad: [0.0; 3],
+            x_m: [0.0; 3],
+            force_n: force,
+            voltage_v: [0.0; 3],
+            reference_x_m: [0.0; 3],
+            reference_force_n: [0.0; 3],
+            state: StateId::Boot,
+            fault_flags: app.fault_flags(),
+            overruns: 0,
+        }
+    }
+
+    /// The control tick (below the link, above everything else).
+    #[task(binds = TIM7, priority = 4, shared = [device], local = [tick])]
     fn tick(mut cx: tick::Context) {
-        cx.local.tick_timer.clear_flags(Flag::Update);
+        let t = cx.local.tick;
+        t.timer.clear_pending();
         let now_us = Mono::now().ticks();
-        let (out, fault) = cx.shared.device.lock(|d| {
-            let out = d.poll_tick(now_us);
+        let heartbeat = HEARTBEAT.swap(false, Ordering::AcqRel);
+        let estop = ESTOP.swap(false, Ordering::AcqRel);
+
+        // Board inputs.
+        let reading = t.force.read();
+        force_adc::latch(reading.counts);
+        t.force_fresh.tick(reading.fresh);
+        let pressed = t
+            .home_press
+            .update(t.home_button.is_high(), HOME_BUTTON_HOLD_TICKS);
+        let conditions = BoardConditions {
+            break_active: t.pwm.take_break(),
+            force_stale: t.force_fresh.is_stale(FORCE_STALE_TICKS),
+            overruns_exceeded: t.overruns.consecutive() >= OVERRUN_FAULT_AFTER,
+        };
+
+        let (mut telemetry, fault, board_fault) = cx.shared.device.lock(|d| {
+            let app = d.app_mut();
+            if heartbeat {
+                app.heartbeat();
+            }
+            if estop {
+                app.raise_fault(FaultKind::EmergencyStop);
+            }
+            let board_fault = conditions.fault_to_raise(matches!(app.state(), State::Fault(_)));
+            if board_fault.is_some() {
+                app.raise_fault(FaultKind::EmergencyStop);
+            }
+            let hold = t
+                .boot_hold
+                .hold(HOMING_START, app.state() == State::Boot, pressed);
+            let telemetry = if hold {
+                t.held_seq = t.held_seq.wrapping_add(1);
+                held_telemetry(d.app(), t.held_seq, now_us, reading.counts)
+            } else {
+                d.poll_tick(now_us).telemetry
+            };
             let fault = match d.app().state() {
                 State::Fault(kind) => Some((kind.code(), kind.detail())),
                 _ => None,
             };
-            (out, fault)
+            (telemetry, fault, board_fault)
         });
 
-        // Drivers off (SLP/EN low) while faulted; the duty is zero anyway.
-        let faulted = out.telemetry.state == StateId::Fault;
-        cx.local.motor_enable.set_state((!faulted).into());
-
-        let sender = cx.local.out_tick;
-        if let (Some((code, detail)), false) = (fault, *cx.local.was_fault) {
-            send_or_count(sender, Outgoing::Fault(code, detail));
+        // The output gate: in Fault every leg's channel is forced low at
+        // once (the duties are zero too); MOE comes back only outside
+        // Fault (after a break: once the break input is released).
+        let faulted = fault.is_some();
+        t.pwm.set_running(!faulted);
+        if !faulted && !t.pwm.outputs_enabled() {
+            t.pwm.enable_outputs();
         }
-        *cx.local.was_fault = faulted;
+        t.motor_enable.set_state((!faulted || BRAKE_IN_FAULT).into());
+        t.pwm.clear_update();
 
-        *cx.local.n += 1;
-        if *cx.local.n >= TELEMETRY_DECIMATION {
-            *cx.local.n = 0;
-            send_or_count(sender, Outgoing::Telemetry(out.telemetry));
+        if let Some(f) = board_fault {
+            defmt::error!("board fault {}", defmt::Debug2Format(&f));
+            send_or_count(&mut t.out, Outgoing::Fault(board_fault_code(f), 0));
         }
+        if let (Some((code, detail)), false) = (fault, t.was_fault) {
+            send_or_count(&mut t.out, Outgoing::Fault(code, detail));
+        }
+        t.was_fault = faulted;
+        t.decimation += 1;
+        if t.decimation >= TELEMETRY_DECIMATION {
+            t.decimation = 0;
+            telemetry.overruns = t.overruns.total();
+            send_or_count(&mut t.out, Outgoing::Telemetry(telemetry));
+        }
+        ADC_RESTARTS.store(t.force.restarts(), Ordering::Relaxed);
 
         let took_us = Mono::now().ticks().saturating_sub(now_us) as u32;
         TICK_MAX_US.fetch_max(took_us, Ordering::Relaxed);
+        // Overrun: the next period already started (UIF set again).
+        t.overruns.end_of_tick(t.timer.pending());
+        OVERRUNS.store(t.overruns.total(), Ordering::Relaxed);
+        t.watchdog.feed();
     }
 
     fn send_or_count(sender: &mut Sender<'static, Outgoing, OUT_CAPACITY>, msg: Outgoing) {
@@ -340,58 +555,67 @@ mod app {
         }
     }
 
-    /// Serial receive (decode) and transmit (drain the queue).
-    #[task(binds = USART2, priority = 3, shared = [tx], local = [rx, decoder, cmd_tx])]
-    fn usart2(mut cx: usart2::Context) {
-        // At most a few bytes are pending per interrupt; bound the loop
-        // anyway so a stuck error flag cannot starve the lower priorities.
-        for _ in 0..8 {
-            match cx.local.rx.read() {
-                Ok(byte) => {
-                    if let Some(result) = cx.local.decoder.feed(byte) {
-                        let incoming = match result {
-                            Ok(msg) => Some(Incoming::Msg(msg)),
-                            Err(ProtoError::VersionMismatch { .. }) => {
-                                FRAME_ERRORS.fetch_add(1, Ordering::Relaxed);
-                                Some(Incoming::HelloMismatch)
-                            }
-                            Err(_) => {
-                                let errors = FRAME_ERRORS.fetch_add(1, Ordering::Relaxed) + 1;
-                                Some(Incoming::FrameError(errors))
-                            }
-                        };
-                        if let Some(incoming) = incoming {
-                            if let Incoming::Msg(_) = incoming {
-                                FRAMES_OK.fetch_add(1, Ordering::Relaxed);
-                            }
-                            if cx.local.cmd_tx.try_send(incoming).is_err() {
-                                defmt::warn!("command queue full, frame dropped");
-                            }
-                        }
-                    }
+    /// Drains the RX ring: decodes frames; flags the urgent messages for
+    /// the tick; queues the rest for `commands`.
+    fn drain_rx(rx: &mut RxSide) {
+        let RxSide {
+            serial,
+            decoder,
+            cmd_tx,
+        } = rx;
+        let drained = serial.drain(|byte| {
+            let Some(result) = decoder.feed(byte) else {
+                return;
+            };
+            let incoming = match result {
+                Ok(HostMsg::Heartbeat) => {
+                    FRAMES_OK.fetch_add(1, Ordering::Relaxed);
+                    HEARTBEAT.store(true, Ordering::Release);
+                    return;
                 }
-                Err(nb::Error::WouldBlock) => break,
-                Err(nb::Error::Other(_)) => {
-                    // The HAL cleared the flag; the partial frame fails its CRC.
-                    RX_ERRORS.fetch_add(1, Ordering::Relaxed);
-                }
-            }
-        }
-
-        cx.shared.tx.lock(|link| {
-            while link.tx.is_tx_empty() {
-                match link.queue.pop() {
-                    Some(byte) => {
-                        // TXE is set: the write cannot block.
-                        let _ = link.tx.write(byte);
+                Ok(msg) => {
+                    FRAMES_OK.fetch_add(1, Ordering::Relaxed);
+                    if let HostMsg::Command {
+                        command: Command::EmergencyStop,
+                        ..
+                    } = msg
+                    {
+                        ESTOP.store(true, Ordering::Release);
                     }
-                    None => {
-                        link.tx.unlisten();
-                        break;
-                    }
+                    Incoming::Msg(msg)
                 }
+                Err(ProtoError::VersionMismatch { .. }) => {
+                    FRAME_ERRORS.fetch_add(1, Ordering::Relaxed);
+                    Incoming::HelloMismatch
+                }
+                Err(_) => Incoming::FrameError(FRAME_ERRORS.fetch_add(1, Ordering::Relaxed) + 1),
+            };
+            if cmd_tx.try_send(incoming).is_err() {
+                CMD_DROPPED.fetch_add(1, Ordering::Relaxed);
             }
         });
+        let errors = drained.line_errors + u32::from(drained.dma_error);
+        if errors > 0 {
+            RX_ERRORS.fetch_add(errors, Ordering::Relaxed);
+        }
+    }
+
+    /// USART2: idle line (a frame ended) and line errors.
+    #[task(binds = USART2, priority = 5, shared = [rx])]
+    fn usart2(mut cx: usart2::Context) {
+        cx.shared.rx.lock(drain_rx);
+    }
+
+    /// DMA1 stream 5 (USART2 RX): half / full ring.
+    #[task(binds = DMA1_STREAM5, priority = 5, shared = [rx])]
+    fn rx_dma(mut cx: rx_dma::Context) {
+        cx.shared.rx.lock(drain_rx);
+    }
+
+    /// DMA1 stream 6 (USART2 TX): chunk sent, start the next.
+    #[task(binds = DMA1_STREAM6, priority = 5, shared = [tx])]
+    fn tx_dma(mut cx: tx_dma::Context) {
+        cx.shared.tx.lock(|tx| tx.on_interrupt());
     }
 
     /// Frames outgoing messages into the transmit queue.
@@ -408,11 +632,7 @@ mod app {
             }
             let msg = link::outgoing_msg(&out);
             match encode_device(&msg, cx.local.frame) {
-                Ok(frame) => cx.shared.tx.lock(|link| {
-                    if link.queue.push_frame(frame) {
-                        link.tx.listen();
-                    }
-                }),
+                Ok(frame) => cx.shared.tx.lock(|tx| tx.push_frame(frame)),
                 Err(e) => defmt::error!("cannot encode a device frame: {}", defmt::Debug2Format(&e)),
             }
         }
@@ -440,7 +660,7 @@ mod app {
                     continue;
                 }
                 HostMsg::Heartbeat => {
-                    cx.shared.device.lock(|d| d.app_mut().heartbeat());
+                    // Handled by the RX drain and the tick (never queued).
                     continue;
                 }
                 HostMsg::Command { seq, command } => (seq, command),
@@ -463,8 +683,12 @@ mod app {
                 let t1 = Mono::now();
                 let r = cx.shared.device.lock(|d| {
                     let r = d.app_mut().commit(pending);
-                    if r.is_ok() && command == delta_proto::Command::EmergencyStop {
+                    if r.is_ok() && command == Command::EmergencyStop {
                         d.stop_motors();
+                        // Applied here: the tick need not apply it again
+                        // (it would re-fault after a ClearFault that
+                        // followed closely).
+                        ESTOP.store(false, Ordering::Release);
                     }
                     r
                 });
@@ -497,21 +721,21 @@ mod app {
             if second_half {
                 continue;
             }
-            let (state, overruns) = cx
-                .shared
-                .device
-                .lock(|d| (d.app().state().id(), d.app().overruns()));
-            let tx_dropped = cx.shared.tx.lock(|link| link.queue.dropped_frames);
+            let state = cx.shared.device.lock(|d| d.app().state().id());
+            let (tx_dropped, tx_errors) = cx.shared.tx.lock(|tx| (tx.dropped_frames(), tx.dma_errors()));
             defmt::info!(
-                "state {} overruns {} tick max {} us | rx ok {} frame err {} uart err {} | tx dropped {} out dropped {}",
+                "state {} overruns {} tick max {} us | rx ok {} frame err {} line err {} cmd dropped {} | tx dropped {} dma err {} out dropped {} | adc restarts {}",
                 state as u8,
-                overruns,
+                OVERRUNS.load(Ordering::Relaxed),
                 TICK_MAX_US.load(Ordering::Relaxed),
                 FRAMES_OK.load(Ordering::Relaxed),
                 FRAME_ERRORS.load(Ordering::Relaxed),
                 RX_ERRORS.load(Ordering::Relaxed),
+                CMD_DROPPED.load(Ordering::Relaxed),
                 tx_dropped,
+                tx_errors,
                 OUT_DROPPED.load(Ordering::Relaxed),
+                ADC_RESTARTS.load(Ordering::Relaxed),
             );
         }
     }

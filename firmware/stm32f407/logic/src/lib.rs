@@ -16,6 +16,7 @@
 //!   button debouncing, the board's own fault conditions.
 //! * [`homing`]: when the board lets the controller start homing.
 //! * [`crash`]: the record a fault handler leaves for the next boot.
+//! * [`bounded_wait`]: every wait for hardware has a bound.
 //!
 //! Register-level facts are cited from the STM32F405/407 reference manual
 //! RM0090 (Rev 19) and the STM32F407 datasheet DS8626.
@@ -37,3 +38,32 @@ pub mod monitor;
 pub mod rx_ring;
 pub mod timing;
 pub mod tx_queue;
+
+/// Polls `ready` at most `max_polls` times; true as soon as it holds. The
+/// board's only way of waiting for hardware: every wait has a bound, and
+/// the caller decides what a timeout means.
+pub fn bounded_wait(max_polls: u32, mut ready: impl FnMut() -> bool) -> bool {
+    (0..max_polls).any(|_| ready())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bounded_wait;
+
+    #[test]
+    fn bounded_wait_stops_at_the_first_success_or_the_bound() {
+        let mut polls = 0;
+        assert!(bounded_wait(10, || {
+            polls += 1;
+            polls == 3
+        }));
+        assert_eq!(polls, 3);
+        polls = 0;
+        assert!(!bounded_wait(10, || {
+            polls += 1;
+            false
+        }));
+        assert_eq!(polls, 10);
+        assert!(!bounded_wait(0, || true));
+    }
+}
