@@ -256,7 +256,7 @@ mod app {
         if let Some(record) = safe_state::take_crash_record() {
             defmt::error!(
                 "previous run ended in {}: words {:#010x}, file {}",
-                defmt::Debug2Format(&record.kind),
+                record.kind.name(),
                 record.words,
                 safe_state::panic_file(&record).unwrap_or("-")
             );
@@ -357,7 +357,7 @@ mod app {
         config.spec.force_saturation_counts = 2048;
         let app = match App::new(config) {
             Ok(app) => app,
-            Err(e) => defmt::panic!("invalid controller config: {}", defmt::Display2Format(&e)),
+            Err(e) => defmt::panic!("invalid controller config: {}", e),
         };
         let device = Device::new(app, encoders, motors, LatchedForce);
 
@@ -388,7 +388,7 @@ mod app {
             TICK_RATE_HZ,
             pins::LINK_BAUD,
             TELEMETRY_DECIMATION,
-            defmt::Debug2Format(&HOMING_START)
+            HOMING_START.name()
         );
 
         (
@@ -526,7 +526,7 @@ mod app {
         t.pwm.clear_update();
 
         if let Some(f) = board_fault {
-            defmt::error!("board fault {}", defmt::Debug2Format(&f));
+            defmt::error!("board fault: {}", f.name());
             send_or_count(&mut t.out, Outgoing::Fault(board_fault_code(f), 0));
         }
         if let (Some((code, detail)), false) = (fault, t.was_fault) {
@@ -555,8 +555,9 @@ mod app {
         }
     }
 
-    /// Drains the RX ring: decodes frames; flags the urgent messages for
+    /// Drains the RX ring (not inlined: both RX interrupts call it): decodes frames; flags the urgent messages for
     /// the tick; queues the rest for `commands`.
+    #[inline(never)]
     fn drain_rx(rx: &mut RxSide) {
         let RxSide {
             serial,
@@ -633,7 +634,7 @@ mod app {
             let msg = link::outgoing_msg(&out);
             match encode_device(&msg, cx.local.frame) {
                 Ok(frame) => cx.shared.tx.lock(|tx| tx.push_frame(frame)),
-                Err(e) => defmt::error!("cannot encode a device frame: {}", defmt::Debug2Format(&e)),
+                Err(e) => defmt::error!("cannot encode a device frame: {}", e),
             }
         }
     }
@@ -701,7 +702,7 @@ mod app {
                     Outgoing::Applied(seq, command)
                 }
                 Err(e) => {
-                    defmt::warn!("{}: refused ({})", command.name(), defmt::Display2Format(&e));
+                    defmt::warn!("{}: refused ({})", command.name(), e);
                     Outgoing::Refused(seq, command, e.refusal())
                 }
             };

@@ -149,7 +149,15 @@ fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
         words: [file.as_ptr() as u32, file.len() as u32, line, column, 0],
     });
     if !PANICKING.swap(true, Ordering::Relaxed) {
-        defmt::error!("panic, outputs off, resetting: {}", defmt::Display2Format(info));
+        // The location and a literal message only: formatting arguments
+        // would pull core::fmt (and its float printing) into the image.
+        defmt::error!(
+            "panic at {}:{}:{}, outputs off, resetting: {}",
+            file,
+            line,
+            column,
+            info.message().as_str().unwrap_or("(formatted message)")
+        );
     }
     reset()
 }

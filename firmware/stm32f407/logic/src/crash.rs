@@ -21,6 +21,16 @@ pub enum CrashKind {
 }
 
 impl CrashKind {
+    /// A short name for logs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Panic => "panic",
+            Self::HardFault => "HardFault",
+            Self::ClockFailure => "clock failure (CSS)",
+            Self::UnexpectedInterrupt => "unexpected interrupt",
+        }
+    }
+
     const fn code(self) -> u32 {
         match self {
             Self::Panic => 1,

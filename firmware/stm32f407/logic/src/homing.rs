@@ -18,6 +18,16 @@ pub enum HomingStart {
     UserButton,
 }
 
+impl HomingStart {
+    /// A short name for logs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::AtPowerUp => "power-up",
+            Self::UserButton => "the user button",
+        }
+    }
+}
+
 /// Holds the controller in Boot until homing is requested.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BootHold {
