@@ -1,9 +1,11 @@
 //! Project automation. `cargo xtask test` is the single test entry point used
 //! locally and by CI (`.ci/run`): on a machine with only Rust installed it adds
-//! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy, and
+//! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy,
+//! `flip-link` from crates.io for the STM32 board's link, and
 //! `qemu-system-arm` with apt-get), then runs formatting, lints, the no_std
-//! cross builds, both firmware boards, and the workspace tests (which include
-//! the processor-in-the-loop run of the firmware in QEMU).
+//! cross builds, both firmware boards (the STM32 board's host-tested logic
+//! crate included), and the workspace tests (which include the
+//! processor-in-the-loop run of the firmware in QEMU).
 
 use std::process::{Command, ExitCode};
 use std::time::Instant;
@@ -90,6 +92,32 @@ fn ensure_qemu() -> Result<(), String> {
     Ok(())
 }
 
+/// Installs `flip-link` (the STM32 board's linker wrapper: the stack below
+/// the statics, so an overflow faults instead of corrupting them) with
+/// `cargo install` from crates.io when it is not on PATH.
+fn ensure_flip_link(cargo: &str) -> Result<(), String> {
+    if output("flip-link", &["--version"]).is_some() {
+        say("flip-link is installed");
+        return Ok(());
+    }
+    say("flip-link is missing: installing it with `cargo install flip-link` (the STM32 board links with it)");
+    run(cargo, &["install", "--locked", "flip-link"])?;
+    if output("flip-link", &["--version"]).is_none() {
+        return Err("flip-link still not found after cargo install (is ~/.cargo/bin on PATH?)".into());
+    }
+    Ok(())
+}
+
+/// The host's target triple (`rustc -vV`), for host tests inside a
+/// firmware workspace whose default target is the MCU.
+fn host_triple() -> Result<String, String> {
+    let info = output("rustc", &["-vV"]).ok_or("cannot run `rustc -vV`")?;
+    info.lines()
+        .find_map(|l| l.strip_prefix("host: "))
+        .map(|h| h.trim().to_string())
+        .ok_or_else(|| "`rustc -vV` printed no host triple".into())
+}
+
 /// Builds (and lints) a firmware board; each is its own cargo workspace.
 fn firmware(cargo: &str, board: &str) -> Result<(), String> {
     let dir = format!("firmware/{board}");
@@ -110,9 +138,26 @@ fn firmware(cargo: &str, board: &str) -> Result<(), String> {
             Err(format!("`cargo {}` in {dir} failed ({status})", args.join(" ")))
         }
     };
-    in_dir(&["fmt", "--check"])?;
+    in_dir(&["fmt", "--all", "--check"])?;
     in_dir(&["clippy", "--release", "--", "-D", "warnings"])?;
-    in_dir(&["build", "--release"])
+    in_dir(&["build", "--release"])?;
+    if board == "stm32f407" {
+        let host = host_triple()?;
+        say(&format!(
+            "firmware board {board}: the board's logic crate (delta-board-logic) on the host ({host})"
+        ));
+        let logic = ["-p", "delta-board-logic", "--target", host.as_str()];
+        in_dir(
+            &[
+                &["clippy"][..],
+                &logic,
+                &["--all-targets", "--", "-D", "warnings"],
+            ]
+            .concat(),
+        )?;
+        in_dir(&[&["test"][..], &logic].concat())?;
+    }
+    Ok(())
 }
 
 fn test() -> Result<(), String> {
@@ -120,6 +165,7 @@ fn test() -> Result<(), String> {
     let start = Instant::now();
     ensure_toolchain()?;
     ensure_qemu()?;
+    ensure_flip_link(&cargo)?;
     say("checking formatting (cargo fmt --check)");
     run(&cargo, &["fmt", "--all", "--", "--check"])?;
     say("lints (cargo clippy --all-targets -- -D warnings)");
