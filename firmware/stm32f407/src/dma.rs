@@ -101,6 +101,12 @@ impl Stream {
         unsafe { &*self.controller }
     }
 
+    /// The stream's registers (the mask lets the compiler see the index
+    /// is in range: no bounds check, nothing here can panic).
+    fn st(&self) -> &'static pac::dma2::ST {
+        self.dma().st(usize::from(self.n & 7))
+    }
+
     /// The stream's flags, shifted down to bit 0 (`delta_board_logic::dma`
     /// FEIF … TCIF).
     pub fn flags(&self) -> u32 {
@@ -125,18 +131,18 @@ impl Stream {
 
     /// Items left (NDTR, §10.5.6): counts down, reloaded in circular mode.
     pub fn remaining(&self) -> u16 {
-        self.dma().st(self.n as usize).ndtr().read().ndt().bits()
+        self.st().ndtr().read().ndt().bits()
     }
 
     /// True while the stream is enabled (EN is cleared by the hardware at
     /// the end of a normal-mode transfer).
     pub fn is_enabled(&self) -> bool {
-        self.dma().st(self.n as usize).cr().read().en().bit_is_set()
+        self.st().cr().read().en().bit_is_set()
     }
 
     /// Disables the stream and waits (bounded) until it stopped.
     pub fn stop(&self) -> bool {
-        let st = self.dma().st(self.n as usize);
+        let st = self.st();
         st.cr().modify(|_, w| w.en().clear_bit());
         bounded_wait(DISABLE_SPINS, || st.cr().read().en().bit_is_clear())
     }
@@ -149,7 +155,7 @@ impl Stream {
             return false;
         }
         self.clear_flags(ALL_FLAGS);
-        let st = self.dma().st(self.n as usize);
+        let st = self.st();
         // SAFETY: plain addresses; the caller passes a peripheral data
         // register and a 'static buffer of at least `items` items.
         st.par().write(|w| unsafe { w.pa().bits(peripheral) });

@@ -526,7 +526,8 @@ mod app {
         t.pwm.clear_update();
 
         if let Some(f) = board_fault {
-            defmt::error!("board fault: {}", f.name());
+            // Logged by `telemetry` (no logging in the tick: the logger's
+            // code has panic paths of its own).
             send_or_count(&mut t.out, Outgoing::Fault(board_fault_code(f), 0));
         }
         if let (Some((code, detail)), false) = (fault, t.was_fault) {

@@ -207,7 +207,7 @@ impl Pwm {
 /// (sign), written in the order [`DirectionSequencer`] gives.
 #[derive(Debug)]
 pub struct Motor {
-    ccr: usize,
+    channel: usize,
     dir: DirPin,
     inverted: bool,
     full_scale: i16,
@@ -215,12 +215,12 @@ pub struct Motor {
 }
 
 impl Motor {
-    /// Leg `leg`'s motor (channel from [`PWM_CHANNEL`]) with its direction
+    /// Leg `leg`'s motor (0-2; channel from [`PWM_CHANNEL`]) with its direction
     /// pin (low), `inverted` for a motor wired the other way round, and
     /// the duty `full_scale` of 100 % (`DeviceSpec::duty_full_scale`).
     pub fn new(leg: usize, dir: DirPin, inverted: bool, full_scale: i16) -> Self {
         Self {
-            ccr: PWM_CHANNEL[leg] - 1,
+            channel: PWM_CHANNEL[leg % 3],
             dir,
             inverted,
             full_scale,
@@ -245,7 +245,15 @@ impl MotorDrive for Motor {
             self.dir.set_state((positive != self.inverted).into());
             cortex_m::asm::dsb();
         }
-        tim.ccr(self.ccr).write(|w| w.ccr().set(drive.compare));
+        // One match instead of indexing the CCR array: no bounds check,
+        // nothing in the tick that could panic.
+        let ccr = match self.channel {
+            1 => tim.ccr1(),
+            2 => tim.ccr2(),
+            3 => tim.ccr3(),
+            _ => tim.ccr4(),
+        };
+        ccr.write(|w| w.ccr().set(drive.compare));
         Ok(())
     }
 }

@@ -115,17 +115,6 @@ pub enum BoardFault {
     TickOverruns,
 }
 
-impl BoardFault {
-    /// A short name for logs.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::HardwareBreak => "TIM1 break input (driver fault or E-stop)",
-            Self::ForceAdcStalled => "force ADC stalled",
-            Self::TickOverruns => "consecutive tick overruns",
-        }
-    }
-}
-
 /// What the board saw in one tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BoardConditions {
