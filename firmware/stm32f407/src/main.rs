@@ -224,7 +224,7 @@ mod app {
         let mut watchdog = Watchdog::start(dp.IWDG);
 
         // 3. A debugger halt stops TIM1 (outputs off) and the IWDG
-        //    (RM0090 §38.16.3-38.16.4 DBGMCU_APB1_FZ / APB2_FZ); the debug
+        //    (RM0090 §38.16 "Debug MCU": DBGMCU_APB1_FZ / APB2_FZ); the debug
         //    port stays readable in WFI (DBGMCU_CR).
         dp.DBGMCU.apb1_fz().modify(|_, w| w.dbg_iwdg_stop().set_bit());
         dp.DBGMCU.apb2_fz().modify(|_, w| w.dbg_tim1_stop().set_bit());

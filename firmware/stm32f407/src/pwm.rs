@@ -31,7 +31,7 @@
 //!   disable the break.
 //! * The STM32F407's break input has no digital filter (no BKF field in
 //!   BDTR): filter it on the board (README: RC on PB12).
-//! * Debug: DBGMCU APB2_FZ DBG_TIM1_STOP = 1 (set in `init`, RM0090 §38.16.4):
+//! * Debug: DBGMCU APB2_FZ DBG_TIM1_STOP = 1 (set in `init`, RM0090 §38.16):
 //!   a debugger halt stops the counter and disables the outputs "as if
 //!   MOE was reset" (§17.3.21 "Debug mode"), i.e. idle low with OSSI = 1.
 //!

@@ -55,8 +55,8 @@ pub fn force_outputs_off() {
         tim1.ccr(n).write(|w| w.ccr().set(0));
     }
     rcc.ahb1enr().modify(|_, w| w.gpioeen().set_bit());
-    // The clock enable takes effect after a few cycles (erratum ES0182
-    // §2.1.13 "Delay after an RCC peripheral clock enabling"): a DSB.
+    // The clock enable takes effect after a few cycles (errata sheet
+    // ES0182, "Delay after an RCC peripheral clock enabling"): a DSB.
     cortex_m::asm::dsb();
     gpioe.bsrr().write(|w| {
         w.br8().set_bit();
@@ -165,8 +165,8 @@ fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
 #[exception]
 unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
     force_outputs_off();
-    // SAFETY: reading the fault status registers (RM0090 refers to the
-    // Cortex-M4 programming manual PM0214 §4.4.14-4.4.17).
+    // SAFETY: reading the fault status registers of the system control
+    // block (Cortex-M4 programming manual PM0214, "System control block").
     let scb = unsafe { &*SCB::PTR };
     store(&CrashRecord {
         kind: CrashKind::HardFault,
