@@ -49,6 +49,94 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Talk to a connected device (board, or QEMU on a pty) over the protocol.
     Device(DeviceArgs),
+    /// Dimensional synthesis (3.9): optimise a_1, a_2, L_P, L_B, or sweep the haptic Pareto front.
+    Design(DesignArgs),
+    /// Live 3D view of a run in the browser (127.0.0.1 only), or --replay of a recorded run.
+    View(ViewArgs),
+}
+
+/// What `design` optimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveArg {
+    /// Global isotropy index η (3.9.2), maximised (the dissertation's).
+    Isotropy,
+    /// Global dexterity index (3.9.1), maximised.
+    Dexterity,
+    /// Workspace volume W (3.8.1), maximised.
+    Workspace,
+    /// Continuous force in every direction over the required workspace, maximised.
+    Force,
+    /// Apparent inertia at the handle over the required workspace, minimised.
+    Inertia,
+    /// Dry friction at the handle over the required workspace, minimised.
+    Friction,
+    /// Stable wall stiffness 2b/T over the required workspace, maximised.
+    Wall,
+}
+
+/// `design` arguments (bounds and constraints: the `[design]` table of --params).
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// Grid cells per axis of the W and η estimates.
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u32).range(4..=400))]
+    pub grid: u32,
+    /// Objective.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::Isotropy)]
+    pub objective: ObjectiveArg,
+    /// Grid estimator of W and η.
+    #[arg(long, value_enum, default_value_t = EstimatorArg::Midpoint)]
+    pub estimator: EstimatorArg,
+    /// Sweep the design space instead and write the Pareto front (pareto.json, pareto.png) into --out.
+    #[arg(long)]
+    pub pareto: bool,
+    /// Output directory of --pareto.
+    #[arg(long, default_value = "runs/design")]
+    pub out: PathBuf,
+}
+
+/// `view` arguments.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// Where the controller runs: in-process, qemu, serial:PATH[@BAUD] or pty (as for `run`).
+    #[arg(long, default_value = "in-process", conflicts_with = "replay", value_parser = parse_link)]
+    pub link: LinkSpec,
+    /// Strategy of the first run (the page can pick another).
+    #[arg(long, value_parser = parse_strategy, default_value = "impedance", conflicts_with = "replay")]
+    pub strategy: delta_core::control::Strategy,
+    /// Scenario: walls or circle.
+    #[arg(long, value_enum, default_value_t = Scenario::Walls, conflicts_with = "replay")]
+    pub scenario: Scenario,
+    /// Play a recorded run (RUN_DIR/samples.csv) with a time slider instead of running one.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub replay: Option<PathBuf>,
+    /// Port on 127.0.0.1; 0 picks a free one.
+    #[arg(long, default_value_t = 8014)]
+    pub port: u16,
+    /// Open the page with xdg-open (if there is one).
+    #[arg(long)]
+    pub open: bool,
+    /// Recorded duration of each run after activation, s.
+    #[arg(
+        long,
+        default_value_t = 1.5,
+        conflicts_with = "replay",
+        allow_hyphen_values = true
+    )]
+    pub duration: f64,
+    /// Pace: simulated seconds per wall-clock second (1 = real time, 0.25 = slow motion).
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        conflicts_with = "replay",
+        allow_hyphen_values = true
+    )]
+    pub speed: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1, conflicts_with = "replay")]
+    pub seed: u64,
+    /// Directory of the recorded runs (each run in a new NNN-strategy/ inside).
+    #[arg(long, default_value = "runs/view", conflicts_with = "replay")]
+    pub out: PathBuf,
 }
 
 /// `device` arguments.

@@ -14,6 +14,7 @@ pub mod analysis;
 pub mod analyze;
 pub mod cli;
 pub mod client;
+pub mod design_cmd;
 pub mod device;
 pub mod dynamics_cmd;
 pub mod error;
@@ -21,7 +22,9 @@ pub mod link;
 pub mod params;
 pub mod plots;
 pub mod record;
+pub mod report;
 pub mod run;
+pub mod view;
 
 pub use error::{HostError, LinkError};
 
@@ -76,5 +79,7 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
         Command::Dynamics(d) => dynamics_cmd::run(&params, d),
         Command::Analyze(a) => analyze::run(&params, a),
         Command::Device(a) => device::run(a, cli.json),
+        Command::Design(a) => design_cmd::run(&params, a, !cli.json),
+        Command::View(a) => Ok(view::run(&params, a, cli.json)?),
     }
 }

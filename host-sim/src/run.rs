@@ -15,6 +15,7 @@
 
 use std::fmt::Write as _;
 use std::io::Write as _;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -171,6 +172,11 @@ pub struct RunResult {
     pub homing_s: f64,
 }
 
+/// Sees each recorded sample (user force and applied voltage included) as
+/// the run goes; `Break` ends the run early (the samples so far are kept).
+/// The live view paces, decimates and streams the run through it.
+pub type SampleObserver<'a> = &'a mut dyn FnMut(&Sample) -> ControlFlow<()>;
+
 /// Runs one simulation through `link` and returns the samples and metrics
 /// (does not write files).
 pub fn simulate(
@@ -178,6 +184,7 @@ pub fn simulate(
     params: &Params,
     link: &mut dyn DeviceLink,
     sim_cfg: SimConfig,
+    mut observer: Option<SampleObserver<'_>>,
 ) -> Result<RunResult> {
     spec.validate()?;
     let supply_v = sim_cfg.spec.motor.supply_v;
@@ -195,6 +202,8 @@ pub fn simulate(
     let started = Instant::now();
     let mut last_pct = 0;
     let mut tick: u64 = 0;
+    // Nothing moves until the host asks: home.
+    link.command(Command::Home)?;
     loop {
         let frame = sim.sensors();
         let truth = sim.truth();
@@ -255,6 +264,10 @@ pub fn simulate(
                 let applied = sim.truth();
                 last.force_user_n = applied.user_force_n.into();
                 last.voltage_v = applied.voltage_v.into();
+                if observer.as_mut().is_some_and(|see| see(last).is_break()) {
+                    tick += 1;
+                    break;
+                }
             }
         }
         tick += 1;
@@ -283,8 +296,15 @@ pub fn simulate(
     })
 }
 
-/// Writes `samples.csv`, `summary.json` and the plots of a run into `dir`.
-pub fn write_outputs(dir: &Path, result: &RunResult, link_name: &str, supply_v: f64) -> Result<()> {
+/// Writes `samples.csv`, `summary.json`, the plots and `index.html` (the
+/// report, with the 3D replay of `setup`'s scene) of a run into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    result: &RunResult,
+    link_name: &str,
+    supply_v: f64,
+    setup: &crate::view::Setup,
+) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| HostError::io(dir, e))?;
     let csv = record::to_csv(&result.samples);
     let path = dir.join("samples.csv");
@@ -295,7 +315,8 @@ pub fn write_outputs(dir: &Path, result: &RunResult, link_name: &str, supply_v: 
     let text = serde_json::to_string_pretty(&json).unwrap_or_default();
     let path = dir.join("summary.json");
     std::fs::write(&path, text + "\n").map_err(|e| HostError::io(&path, e))?;
-    crate::plots::write_all(dir, &result.summary.strategy, &result.samples, supply_v)
+    crate::plots::write_all(dir, &result.summary.strategy, &result.samples, supply_v)?;
+    crate::report::write_run(dir, result, &json, setup)
 }
 
 /// A device on a link carries its own configuration (the defaults): the host
@@ -341,16 +362,57 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
     })
 }
 
+/// Files that mark a directory as the output of an earlier run (or main
+/// job), which a new one may replace whole.
+const RUN_MARKERS: [&str; 3] = ["summary.json", "samples.csv", "comparison.json"];
+
+/// Makes `dir` ready for a run's outputs, before any work starts: a missing
+/// or empty directory is fine; a previous run's directory is replaced whole
+/// (nothing of it mixes with the new run); anything else is refused, so
+/// that nothing is lost or silently overwritten.
+pub fn prepare_output_dir(dir: &Path) -> Result<()> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(HostError::io(dir, e)),
+    };
+    let names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    if names.is_empty() {
+        return Ok(());
+    }
+    if !names.iter().any(|n| RUN_MARKERS.contains(&n.as_str())) {
+        return Err(HostError::input(format!(
+            "--out {} is a non-empty directory that is not a previous host-sim run; \
+             choose another directory or empty it",
+            dir.display()
+        )));
+    }
+    std::fs::remove_dir_all(dir).map_err(|e| HostError::io(dir, e))?;
+    eprintln!("host-sim: replacing the previous run in {}", dir.display());
+    Ok(())
+}
+
 /// One `host-sim run`: simulate, write the outputs, return the summary.
 pub fn run_one(spec: &RunSpec, params: &Params, link_spec: &LinkSpec) -> Result<RunResult> {
     spec.validate()?;
+    if spec.out.exists() && !spec.out.is_dir() {
+        return Err(HostError::input(format!(
+            "--out {} is a file, not a directory",
+            spec.out.display()
+        )));
+    }
+    prepare_output_dir(&spec.out)?;
     let mut link = open_link(link_spec, params, spec.rate_hz)?;
     let cfg = sim_config(params, spec.rate_hz, spec.seed);
     let supply_v = cfg.spec.motor.supply_v;
-    let result = simulate(spec, params, link.as_mut(), cfg)?;
+    let result = simulate(spec, params, link.as_mut(), cfg, None)?;
     let errors = link.link_errors();
     let report = link.finish()?;
-    write_outputs(&spec.out, &result, &link.name(), supply_v)?;
+    let setup = crate::view::Setup::new(params, spec.strategy.name(), spec.scenario.name(), &link.name());
+    write_outputs(&spec.out, &result, &link.name(), supply_v, &setup)?;
     if let Some(report) = report {
         let path = spec.out.join("firmware_report.txt");
         std::fs::write(&path, &report).map_err(|e| HostError::io(&path, e))?;
@@ -422,6 +484,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
 
 /// The main job: the walls scenario for the four strategies, under `out`.
 pub fn main_job(params: &Params, out: &Path, duration_s: f64, seed: u64) -> Result<String> {
+    prepare_output_dir(out)?;
     eprintln!(
         "delta-haptics: walls scenario (section 7) for {} strategies -> {}",
         MAIN_JOB_STRATEGIES.len(),
@@ -449,5 +512,6 @@ pub fn main_job(params: &Params, out: &Path, duration_s: f64, seed: u64) -> Resu
     let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).unwrap_or_default();
     let path = out.join("comparison.json");
     std::fs::write(&path, text + "\n").map_err(|e| HostError::io(&path, e))?;
+    crate::report::write_main(out, &results)?;
     Ok(table)
 }
