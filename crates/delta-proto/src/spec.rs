@@ -128,42 +128,59 @@ impl<T: Real> DeviceSpec<T> {
     }
 
     /// Joint angle per encoder count, rad: 2π/(counts per motor rev · n).
+    /// Computed in `T` only. Control tick.
     pub fn rad_per_count(&self) -> T {
-        T::two_pi() / (counts_as::<T>(f64::from(self.encoder_counts_per_motor_rev)) * self.motor.gear_ratio)
+        T::two_pi() / (from_u32::<T>(self.encoder_counts_per_motor_rev) * self.motor.gear_ratio)
     }
 
     /// Encoder counts per joint radian: counts per motor rev · n / 2π.
     pub fn counts_per_rad(&self) -> T {
-        counts_as::<T>(f64::from(self.encoder_counts_per_motor_rev)) * self.motor.gear_ratio / T::two_pi()
+        from_u32::<T>(self.encoder_counts_per_motor_rev) * self.motor.gear_ratio / T::two_pi()
     }
 
     /// The force of ADC reading `counts` on one channel with tare
-    /// `zero_counts`, N.
+    /// `zero_counts`, N: (counts − zero) · N per count. Computed in `T`
+    /// only (no `f64` on a single-precision FPU). Control tick.
     pub fn force_n(&self, counts: i16, zero_counts: i16) -> T {
-        counts_as::<T>(f64::from(i32::from(counts) - i32::from(zero_counts))) * self.force_n_per_count
+        from_i32::<T>(i32::from(counts) - i32::from(zero_counts)) * self.force_n_per_count
     }
 
     /// The signed duty of voltage `voltage_v`: round(U/supply · full scale)
-    /// (half away from zero), clamped to ±full scale; NaN gives 0.
+    /// (half away from zero), clamped to ±full scale; NaN gives 0. Computed
+    /// in `T` only (no `f64` on a single-precision FPU), no panic path.
+    /// Control tick.
+    ///
+    /// ```
+    /// use delta_proto::DeviceSpec;
+    /// let spec = DeviceSpec::<f32>::default(); // 12 V, ±10000
+    /// assert_eq!(spec.voltage_to_duty(-6.0), -5000);
+    /// assert_eq!(spec.voltage_to_duty(0.0006), 1); // 0.5 rounds away from 0
+    /// assert_eq!(spec.voltage_to_duty(1.0e9), 10000);
+    /// assert_eq!(spec.voltage_to_duty(f32::NAN), 0);
+    /// ```
     pub fn voltage_to_duty(&self, voltage_v: T) -> i16 {
-        let full = i32::from(self.duty_full_scale);
-        let scaled = voltage_v / self.motor.supply_v * counts_as::<T>(f64::from(full));
+        let full = from_i32::<T>(i32::from(self.duty_full_scale));
+        let scaled = voltage_v / self.motor.supply_v * full;
         let half = real::<T>(0.5);
         let rounded = if scaled >= T::zero() {
             scaled + half
-        } else {
+        } else if scaled < T::zero() {
             scaled - half
+        } else {
+            // NaN (neither comparison holds).
+            return 0;
         };
-        // f64 holds every f32 exactly; `as` truncates, saturates, NaN → 0.
-        let r = rounded.to_subset().unwrap_or(0.0) as i32;
-        // |r| ≤ full ≤ i16::MAX.
-        r.clamp(-full, full) as i16
+        // An integer within ±full scale (≤ i16::MAX) once truncated and
+        // limited, so exact as f32 and i16 (max/min: no NaN left here).
+        let limited = rounded.trunc().max(-full).min(full);
+        let as_f32: f32 = delta_core::nalgebra::try_convert(limited).unwrap_or(0.0);
+        as_f32 as i16
     }
 
     /// The voltage of a signed duty (clamped to ±full scale), V.
     pub fn duty_to_voltage(&self, duty: i16) -> T {
         let full = self.duty_full_scale;
-        counts_as::<T>(f64::from(duty.clamp(-full, full))) / counts_as::<T>(f64::from(full))
+        from_i32::<T>(i32::from(duty.max(-full).min(full))) / from_i32::<T>(i32::from(full))
             * self.motor.supply_v
     }
 
@@ -186,7 +203,13 @@ impl<T: Real> DeviceSpec<T> {
     }
 }
 
-/// An integer count (as f64) as the scalar (exact for |n| < 2²⁴).
-fn counts_as<T: Real>(n: f64) -> T {
-    delta_core::nalgebra::convert(n)
+/// An integer as the scalar, converted directly (an `i32 → f32`
+/// conversion on the device: exact for |n| < 2²⁴; never `f64`).
+fn from_i32<T: Real>(n: i32) -> T {
+    T::from_i32(n).unwrap_or_else(T::zero)
+}
+
+/// [`from_i32`] for an unsigned count.
+fn from_u32<T: Real>(n: u32) -> T {
+    T::from_u32(n).unwrap_or_else(T::zero)
 }
