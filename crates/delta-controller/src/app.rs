@@ -933,7 +933,15 @@ impl App {
         if let Some(qd) = desired {
             let lim = hc.integral_limit_v;
             let i = h.integral_v + (qd - m.configuration.theta_rad) * (hc.integral_v_per_rad_s * dt);
-            h.integral_v = i.map(|v| v.clamp(-lim, lim));
+            // Finite today: θ is checked before any state's step, the
+            // trajectory's ends and duration are checked finite when it is
+            // planned, the gain is validated finite. Checked anyway: max/min
+            // (no panic path, unlike f32::clamp) would turn a NaN into −lim
+            // silently; a fault brakes instead.
+            if !i.iter().all(|v| v.is_finite()) {
+                return Err(FaultKind::Control(ControlError::NonFinite));
+            }
+            h.integral_v = i.map(|v| v.max(-lim).min(lim));
         }
         let u = cmd.voltage_v + h.integral_v;
         self.mode = Mode::Homing(h);

@@ -267,7 +267,8 @@ impl Monitor {
         let emf_per_rad_s = motor.back_emf_v_s_per_rad * motor.gear_ratio;
         Vector3::from_fn(|k, _| {
             let emf = emf_per_rad_s * theta_dot[k];
-            // NaN stays NaN (and faults upstream); max/min order never panics.
+            // Inputs are finite here (the step's voltages and θ̇ are checked
+            // before); max/min never panic (a NaN would be dropped by them).
             u_v[k].min(emf + i_r).max(emf - i_r).min(v_max).max(-v_max)
         })
     }
