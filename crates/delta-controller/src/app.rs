@@ -21,10 +21,13 @@
 //! the state it was prepared for. [`App::handle`] does all three.
 //!
 //! Determinism: every decision depends only on the configuration, the
-//! commands committed, and the `now_us`/[`SensorFrame`] passed to
-//! [`App::tick`]; time steps are the nominal period. `now_us` is used only
-//! for the watchdog, the homing stall/timeout windows, overrun counting and
-//! the telemetry time stamp.
+//! commands committed, the `now_us`/[`SensorFrame`] passed to
+//! [`App::tick`] and what board code reports between ticks
+//! ([`App::count_overrun`], [`App::report_condition`],
+//! [`App::raise_fault`]; the host runs and the QEMU firmware report
+//! nothing); time steps are the nominal period. `now_us` is used only for
+//! the watchdog, the homing stall/timeout windows, overrun counting (with
+//! [`OverrunDetection::Timestamps`]) and the telemetry time stamp.
 
 use core::fmt;
 
@@ -35,7 +38,7 @@ use delta_core::nalgebra::Vector3;
 use delta_core::KinematicsError;
 use delta_proto::{Actuation, Command, FaultCode, ParamId, Refusal, SensorFrame, StateId, Telemetry};
 
-use crate::config::{Config, ConfigError, HomingMode};
+use crate::config::{Config, ConfigError, HomingMode, OverrunDetection};
 use crate::estimator::{Estimate, Estimator};
 use crate::limits::Monitor;
 
@@ -122,6 +125,10 @@ pub enum FaultKind {
         /// Motor index, 0-2.
         motor: u8,
     },
+    /// The force sensor delivers no new readings (detected by the board:
+    /// e.g. its ADC overran or its DMA stream stalled), so the last reading
+    /// would be reused.
+    ForceSensorStale,
 }
 
 impl FaultKind {
@@ -142,6 +149,7 @@ impl FaultKind {
             Self::Control(_) => FaultCode::Control,
             Self::HomingTimeout => FaultCode::HomingTimeout,
             Self::Actuator { .. } => FaultCode::Actuator,
+            Self::ForceSensorStale => FaultCode::ForceSensor,
         }
     }
 
@@ -196,6 +204,7 @@ impl fmt::Display for FaultKind {
             Self::Control(e) => write!(f, "fault: control law failed: {e}"),
             Self::HomingTimeout => write!(f, "fault: homing timed out"),
             Self::Actuator { motor } => write!(f, "fault: motor driver {motor} failed"),
+            Self::ForceSensorStale => write!(f, "fault: the force sensor delivers no new readings"),
         }
     }
 }
@@ -552,6 +561,12 @@ pub struct App {
     faults_total: u32,
     selected: Strategy,
     last_now_us: Option<u64>,
+    /// A late tick reported by the board ([`App::count_overrun`]), for the
+    /// next tick's overrun check.
+    overrun_reported: bool,
+    /// A fault condition the board reported for the next tick
+    /// ([`App::report_condition`]).
+    board_condition: Option<FaultKind>,
     last_heartbeat_us: u64,
     heartbeat_pending: bool,
     seq: u32,
@@ -578,6 +593,8 @@ impl App {
             faults_total: 0,
             selected: config.initial_strategy,
             last_now_us: None,
+            overrun_reported: false,
+            board_condition: None,
             last_heartbeat_us: 0,
             heartbeat_pending: false,
             seq: 0,
@@ -636,6 +653,31 @@ impl App {
         if !matches!(self.mode, Mode::Fault(_)) || kind == FaultKind::EmergencyStop {
             self.mode = Mode::Fault(kind);
         }
+    }
+
+    /// Counts one late tick measured by the board (with
+    /// [`OverrunDetection::Reported`]: e.g. the tick timer's pending flag
+    /// was set again before the tick ended): added to [`App::overruns`] at
+    /// once, and the next tick counts it in the run of late ticks that
+    /// [`Limits::max_consecutive_overruns`](crate::Limits::max_consecutive_overruns)
+    /// turns into [`FaultKind::Overrun`]; a tick without a report ends the
+    /// run. Call it at most once per tick, between ticks. Meant for
+    /// `Reported`: with [`OverrunDetection::Timestamps`] the tick times
+    /// count as well, so a late tick seen both ways counts twice. Cheap.
+    pub fn count_overrun(&mut self) {
+        self.overruns = self.overruns.saturating_add(1);
+        self.overrun_reported = true;
+    }
+
+    /// Reports a fault condition that only the board sees (its hardware
+    /// break input, a force ADC that stopped delivering readings), for the
+    /// next tick: that tick treats it as one of its own checks, i.e.
+    /// raises it (the brake) and refuses a [`Command::ClearFault`]
+    /// ([`CommandError::CausePersists`]) while it is reported. Call it
+    /// before every tick for as long as the condition holds; when several
+    /// are reported for one tick the first counts. Cheap.
+    pub fn report_condition(&mut self, kind: FaultKind) {
+        self.board_condition = self.board_condition.or(Some(kind));
     }
 
     /// Restarts the watchdog timer (at the next tick). Cheap.
@@ -741,21 +783,32 @@ impl App {
     }
 
     /// One control tick at time `now_us` (µs, monotonic) with the raw
-    /// sensor readings `frame`: the overrun count, the estimate, the sensor
-    /// plausibility and motor-temperature checks, the state's step, the
+    /// sensor readings `frame`: the overrun count, the estimate, the
+    /// board's reported condition, the sensor plausibility and
+    /// motor-temperature checks, the state's step, the
     /// voltage and current limits, the drive (the brake in Fault) and the
     /// telemetry. Bounded time (closed-form kinematics, no loops beyond the
     /// three joints); never panics.
     pub fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Outputs {
-        let mut late = false;
-        if let Some(last) = self.last_now_us {
-            let period = self.config.period_us();
-            if now_us.saturating_sub(last).saturating_mul(2) > period.saturating_mul(3) {
-                self.overruns = self.overruns.saturating_add(1);
-                late = true;
-            }
-        }
-        self.last_now_us = Some(now_us);
+        let reported = core::mem::take(&mut self.overrun_reported);
+        let late = reported
+            || match self.config.overrun_detection {
+                OverrunDetection::Timestamps => {
+                    let mut late = false;
+                    if let Some(last) = self.last_now_us {
+                        let period = self.config.period_us();
+                        if now_us.saturating_sub(last).saturating_mul(2) > period.saturating_mul(3) {
+                            self.overruns = self.overruns.saturating_add(1);
+                            late = true;
+                        }
+                    }
+                    self.last_now_us = Some(now_us);
+                    late
+                }
+                // Only what `count_overrun` reported (and counted).
+                OverrunDetection::Reported => false,
+            };
+        let board = self.board_condition.take().map_or(Ok(()), Err);
         if self.heartbeat_pending {
             self.last_heartbeat_us = now_us;
             self.heartbeat_pending = false;
@@ -780,7 +833,7 @@ impl App {
         } else {
             Ok(())
         };
-        let checks = sensors.and(thermal).and(overrun);
+        let checks = board.and(sensors).and(thermal).and(overrun);
         self.cause = checks.and(motion).err();
         let step = checks.and_then(|()| match self.mode {
             Mode::Boot => {

@@ -12,6 +12,24 @@ use delta_proto::{DeviceSpec, SpecError};
 
 use crate::limits::Limits;
 
+/// How [`App::tick`](crate::App::tick) learns that a tick started late
+/// (an overrun, counted in [`Telemetry::overruns`](delta_proto::Telemetry::overruns);
+/// [`Limits::max_consecutive_overruns`] in a row are a fault).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum OverrunDetection {
+    /// From the tick times: a tick whose `now_us` comes more than 1.5
+    /// periods after the previous tick's was late (the default; the host's
+    /// in-process runs and the QEMU firmware).
+    #[default]
+    Timestamps,
+    /// The board measures lateness in hardware (the STM32 board: its tick
+    /// timer's pending flag set again before the tick ended) and reports
+    /// each late tick with [`App::count_overrun`](crate::App::count_overrun);
+    /// `now_us` plays no part in it.
+    Reported,
+}
+
 /// How the encoders are referenced (their counts are relative).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -112,6 +130,8 @@ pub struct Config {
     pub require_heartbeat: bool,
     /// Link timeout, ms (200; 0 disables the watchdog).
     pub watchdog_timeout_ms: u32,
+    /// Where tick overruns are measured ([`OverrunDetection::Timestamps`]).
+    pub overrun_detection: OverrunDetection,
     /// Homing settings.
     pub homing: HomingConfig,
     /// Strategy selected at boot (impedance).
@@ -194,6 +214,7 @@ impl Config {
             },
             require_heartbeat: true,
             watchdog_timeout_ms: 200,
+            overrun_detection: OverrunDetection::Timestamps,
             homing: HomingConfig::default(),
             initial_strategy: Strategy::Impedance,
             model,

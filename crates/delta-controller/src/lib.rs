@@ -31,7 +31,7 @@ pub mod limits;
 pub mod session;
 
 pub use app::{App, CommandError, FaultKind, HomingPhase, Outputs, Pending, Planner, State};
-pub use config::{Config, ConfigError, HomingConfig, HomingMode};
+pub use config::{Config, ConfigError, HomingConfig, HomingMode, OverrunDetection};
 pub use device::Device;
 pub use estimator::{counts_to_rad, Estimate, Estimator};
 pub use limits::{Limits, Monitor, ThermalModel};

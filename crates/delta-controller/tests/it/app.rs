@@ -1,8 +1,8 @@
 use crate::common::*;
-use delta_controller::{counts_to_rad, App, CommandError, Config, FaultKind, State};
+use delta_controller::{counts_to_rad, App, CommandError, Config, FaultKind, OverrunDetection, State};
 use delta_core::control::Strategy;
 use delta_core::nalgebra::Vector3;
-use delta_proto::{Command, ParamId, SensorFrame, StateId};
+use delta_proto::{Command, FaultCode, ParamId, SensorFrame, StateId};
 
 const HOME: [f32; 3] = [0.0, 0.0, 0.091];
 
@@ -340,6 +340,90 @@ fn overruns_are_counted_not_faulted() {
     let out = app.tick(5100, &SensorFrame::default()); // 1.6 periods
     assert_eq!(out.telemetry.overruns, 1);
     assert_eq!(out.telemetry.state, StateId::Active);
+}
+
+#[test]
+fn timestamp_overruns_in_a_row_fault() {
+    let (mut app, _) = homed_at(HOME);
+    app.handle(&Command::Enable).unwrap();
+    let limit = app.config().limits.max_consecutive_overruns;
+    let mut t = 1000;
+    app.tick(t, &SensorFrame::default());
+    for k in 1..=limit {
+        t += 2000; // two periods: late
+        let out = app.tick(t, &SensorFrame::default());
+        assert_eq!(out.telemetry.overruns, k);
+    }
+    assert_eq!(app.state(), State::Fault(FaultKind::Overrun { in_a_row: limit }));
+}
+
+#[test]
+fn reported_overruns_count_and_fault_in_a_row_not_timestamps() {
+    let mut c = lockstep_config();
+    c.overrun_detection = OverrunDetection::Reported;
+    let (mut app, _) = homed_with(c, HOME);
+    app.handle(&Command::Enable).unwrap();
+    let limit = app.config().limits.max_consecutive_overruns;
+    assert!(limit >= 2);
+    let frame = SensorFrame::default();
+    // Late timestamps alone count nothing here.
+    let out = app.tick(50_000, &frame);
+    assert_eq!((out.telemetry.overruns, app.state().id()), (0, StateId::Active));
+    // One short of the limit, then an on-time tick ends the run.
+    let mut t = 50_000;
+    for k in 1..limit {
+        app.count_overrun();
+        assert_eq!(app.overruns(), k);
+        t += 1000;
+        assert_eq!(app.tick(t, &frame).telemetry.state, StateId::Active);
+    }
+    t += 1000;
+    app.tick(t, &frame);
+    assert_eq!(app.state().id(), StateId::Active);
+    // `limit` reported in a row: the fault, with the brake.
+    for _ in 0..limit {
+        app.count_overrun();
+        t += 1000;
+        app.tick(t, &frame);
+    }
+    assert_eq!(app.state(), State::Fault(FaultKind::Overrun { in_a_row: limit }));
+    assert_eq!(app.overruns(), 2 * limit - 1);
+    t += 1000;
+    let out = app.tick(t, &frame);
+    assert_eq!(out.actuation, delta_proto::Actuation::BRAKE);
+    assert_eq!(out.telemetry.overruns, 2 * limit - 1);
+    // On time again: the cause is gone and the fault clears.
+    app.handle(&Command::ClearFault).unwrap();
+    assert_eq!(app.state(), State::Idle);
+}
+
+#[test]
+fn a_board_condition_faults_and_holds_the_clear_fault() {
+    let (mut app, _) = homed_at(HOME);
+    app.handle(&Command::Enable).unwrap();
+    let frame = SensorFrame::default();
+    app.tick(1000, &frame);
+    app.report_condition(FaultKind::ForceSensorStale);
+    app.report_condition(FaultKind::EmergencyStop); // the first one counts
+    let out = app.tick(2000, &frame);
+    assert_eq!(app.state(), State::Fault(FaultKind::ForceSensorStale));
+    assert_eq!(out.actuation, delta_proto::Actuation::BRAKE);
+    assert_eq!(out.telemetry.fault_flags, FaultCode::ForceSensor.flag());
+    // Still reported: ClearFault is refused with the cause.
+    app.report_condition(FaultKind::ForceSensorStale);
+    app.tick(3000, &frame);
+    assert_eq!(
+        app.handle(&Command::ClearFault),
+        Err(CommandError::CausePersists(FaultKind::ForceSensorStale))
+    );
+    // No longer reported: cleared, Idle.
+    app.tick(4000, &frame);
+    app.handle(&Command::ClearFault).unwrap();
+    assert_eq!(app.state(), State::Idle);
+    // A reported break (board E-stop) raises an emergency stop.
+    app.report_condition(FaultKind::EmergencyStop);
+    app.tick(5000, &frame);
+    assert_eq!(app.state(), State::Fault(FaultKind::EmergencyStop));
 }
 
 #[test]
