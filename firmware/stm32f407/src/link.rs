@@ -15,7 +15,8 @@ pub const TICK_RATE_HZ: u32 = 1000;
 /// 50 Hz uses about half the link and leaves room for replies.
 pub const TELEMETRY_DECIMATION: u32 = 20;
 
-/// What the serial receive interrupt hands to the command task.
+/// What the serial receive interrupts (and the tick, for the local Home)
+/// hand to the command task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Incoming {
     /// A decoded, CRC-checked message.
@@ -25,6 +26,8 @@ pub enum Incoming {
     HelloMismatch,
     /// A frame that did not decode; the decoder's error count so far.
     FrameError(u32),
+    /// The user button was held: a local `Command::Home` (from the tick).
+    LocalHome,
 }
 
 /// What the tasks hand to the telemetry (transmit) task.

@@ -13,7 +13,7 @@
 //! |-------------|--------------------------------|------|-----------------------------------------------------------|
 //! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; `Heartbeat` and `EmergencyStop` are flagged for the tick at once; messages → `commands` |
 //! | `tx_dma`    | hardware: DMA1 stream 6 complete | 5  | next chunk of the TX queue to the DMA                    |
-//! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board faults, `Device::poll_tick`, output gate, telemetry hand-off, overrun count, watchdog feed |
+//! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board fault conditions, the local Home button, `Device::poll_tick`, output gate, telemetry hand-off, overrun flag, watchdog feed |
 //! | TIM5 (HAL)  | monotonic interrupt            | 2    | keeps the 64-bit µs clock (`Mono`, TIM5 at 1 MHz)          |
 //! | `telemetry` | software (async)               | 2    | frames `DeviceMsg`s (postcard + CRC + COBS) into the TX queue |
 //! | `commands`  | software (async)               | 1    | `HelloReply`; plan / prepare / commit of each command, acknowledged by sequence number |
@@ -39,7 +39,12 @@
 //! end of every tick ([`watchdog`]); TIM1 break input from the driver fault
 //! line and the E-stop loop ([`pwm`]); debugger halt freezes TIM1 and the
 //! IWDG; bounded HSE start with the clock security system ([`clocks`]);
-//! homing only on an explicit start ([`HOMING_START`]).
+//! homing only on an explicit `Command::Home`: from the host, or from the
+//! user button held for [`HOME_BUTTON_HOLD_TICKS`] (a local `Home`, handed
+//! to `commands` and prepared/committed like the host's). Board-detected faults (the break input, a
+//! stalled force ADC) are reported to the controller every tick while they
+//! last (`App::report_condition`), tick overruns from TIM7's pending flag
+//! (`App::count_overrun`).
 //!
 //! # `unsafe`
 //! Denied crate-wide. Allowed only in [`safe_state`] (fault handlers and the
@@ -65,23 +70,18 @@ pub mod serial;
 pub mod tick_timer;
 pub mod watchdog;
 
-use delta_board_logic::homing::HomingStart;
 use stm32f4xx_hal::pac;
 
 /// The 1 MHz monotonic clock on TIM5 (32-bit counter, 64-bit extended).
 pub type Mono = stm32f4xx_hal::timer::MonoTimerUs<pac::TIM5>;
 
-/// What lets the controller leave Boot and home (which moves the arms).
-///
-/// **Interim**: the protocol has no `Command::Home` yet, and the
-/// controller starts homing on its first tick. Until both land, the board
-/// holds the controller in Boot until a person presses the user button B1
-/// for [`HOME_BUTTON_HOLD_TICKS`]. Once the controller waits in Boot for
-/// `Command::Home` by itself, this becomes [`HomingStart::AtPowerUp`]
-/// (the board no longer holds anything) and the host's command starts it.
-pub const HOMING_START: HomingStart = HomingStart::UserButton;
-
-/// Ticks the home button must be held: 0.5 s.
+/// Ticks the user button B1 must be held to send a local `Command::Home`
+/// (0.5 s: a deliberate press, not a bump). The controller waits in Boot
+/// until a `Home` arrives (`config.homing.home_on_boot` is false): from
+/// the host, or from this button. Both take the same path (`commands`:
+/// planner copy, prepare, commit), so a local Home is refused where the
+/// host's would be (Active, Fault); it is logged, not acknowledged (it has
+/// no sequence number).
 pub const HOME_BUTTON_HOLD_TICKS: u32 = 500;
 
 /// In the controller's Fault state the drivers stay enabled (PE15 high)
@@ -89,9 +89,6 @@ pub const HOME_BUTTON_HOLD_TICKS: u32 = 500;
 /// windings through their low sides (the electrical brake of the safe
 /// state). `false` disables them instead (coast).
 pub const BRAKE_IN_FAULT: bool = true;
-
-/// Consecutive tick overruns that raise a board fault.
-pub const OVERRUN_FAULT_AFTER: u32 = 5;
 
 /// Ticks without a new force scan before the force ADC counts as stalled
 /// (two scans buffers complete per tick when it runs).
@@ -104,12 +101,10 @@ pub const TARE_BUFFERS: u16 = 64;
 mod app {
     use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
-    use delta_board_logic::homing::BootHold;
-    use delta_board_logic::monitor::{BoardConditions, BoardFault, Freshness, HeldButton, OverrunCounter};
-    use delta_controller::{App, Config, Device, FaultKind, State};
+    use delta_board_logic::monitor::{BoardConditions, BoardFault, Freshness, HeldButton};
+    use delta_controller::{App, Config, Device, FaultKind, OverrunDetection, State};
     use delta_proto::{
-        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, Telemetry,
-        MAX_FRAME,
+        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, MAX_FRAME,
     };
     use rtic_sync::channel::{Receiver, Sender};
     use rtic_sync::make_channel;
@@ -117,10 +112,7 @@ mod app {
     use stm32f4xx_hal::prelude::*;
     use stm32f4xx_hal::rcc::{Enable, Reset};
 
-    use super::{
-        pac, Mono, BRAKE_IN_FAULT, FORCE_STALE_TICKS, HOME_BUTTON_HOLD_TICKS, HOMING_START,
-        OVERRUN_FAULT_AFTER, TARE_BUFFERS,
-    };
+    use super::{pac, Mono, BRAKE_IN_FAULT, FORCE_STALE_TICKS, HOME_BUTTON_HOLD_TICKS, TARE_BUFFERS};
     use crate::clocks::{self, Source};
     use crate::dma::{IntoController, Stream};
     use crate::encoders::LegEncoder;
@@ -146,8 +138,8 @@ mod app {
     static ESTOP: AtomicBool = AtomicBool::new(false);
     /// Longest tick so far (poll_tick + hand-off), µs.
     static TICK_MAX_US: AtomicU32 = AtomicU32::new(0);
-    /// Tick overruns (TIM7 UIF set again at the end of a tick).
-    static OVERRUNS: AtomicU32 = AtomicU32::new(0);
+    /// Local Home presses lost because `commands` was behind.
+    static HOME_DROPPED: AtomicU32 = AtomicU32::new(0);
     /// Telemetry/fault records the tick could not hand off (channel full).
     static OUT_DROPPED: AtomicU32 = AtomicU32::new(0);
     /// Serial line errors (framing, noise, overrun) and RX DMA errors.
@@ -179,13 +171,16 @@ mod app {
         force: ForceAdc,
         home_button: HomeButton,
         home_press: HeldButton,
-        boot_hold: BootHold,
+        /// The local Home goes to `commands` like a host command.
+        home_tx: Sender<'static, Incoming, CMD_CAPACITY>,
         force_fresh: Freshness,
-        overruns: OverrunCounter,
+        /// The previous tick overran (TIM7 UIF set again when it ended):
+        /// reported to the controller at the start of this one.
+        overran: bool,
         out: Sender<'static, Outgoing, OUT_CAPACITY>,
         decimation: u32,
-        was_fault: bool,
-        held_seq: u32,
+        /// The fault last reported to the host (code, detail).
+        reported_fault: Option<(FaultCode, u16)>,
     }
 
     #[shared]
@@ -349,8 +344,11 @@ mod app {
         }
 
         // 10. The controller.
+        // Overruns come from TIM7's pending flag, not from timestamps;
+        // homing waits for a Home command (the default).
         let mut config = Config {
             tick_rate_hz: TICK_RATE_HZ as f32,
+            overrun_detection: OverrunDetection::Reported,
             ..Config::default()
         };
         // Signed counts around the measured tare, 12-bit ADC: ±2048 at most.
@@ -368,6 +366,7 @@ mod app {
         let (serial_rx, serial_tx) =
             serial::setup(dp.USART2, link_pins, Stream::new(dma1, 5), Stream::new(dma1, 6));
         let (cmd_tx, cmd_rx) = make_channel!(Incoming, CMD_CAPACITY);
+        let home_tx = cmd_tx.clone();
         let (out_tick, out_rx) = make_channel!(Outgoing, OUT_CAPACITY);
         let out_cmd = out_tick.clone();
 
@@ -383,12 +382,12 @@ mod app {
         }
         let timer = TickTimer::start(dp.TIM7);
         defmt::info!(
-            "delta-firmware-stm32f407 {}: tick {} Hz, link {} Bd (DMA), telemetry every {} ticks, homing starts on {}",
+            "delta-firmware-stm32f407 {}: tick {} Hz, link {} Bd (DMA), telemetry every {} ticks; homing on a Home command (host, or B1 held {} ms)",
             link::FIRMWARE_VERSION,
             TICK_RATE_HZ,
             pins::LINK_BAUD,
             TELEMETRY_DECIMATION,
-            HOMING_START.name()
+            HOME_BUTTON_HOLD_TICKS
         );
 
         (
@@ -410,13 +409,12 @@ mod app {
                     force: force_adc,
                     home_button,
                     home_press: HeldButton::new(),
-                    boot_hold: BootHold::new(),
+                    home_tx,
                     force_fresh: Freshness::new(),
-                    overruns: OverrunCounter::new(),
+                    overran: false,
                     out: out_tick,
                     decimation: 0,
-                    was_fault: false,
-                    held_seq: 0,
+                    reported_fault: None,
                 },
                 out_cmd,
                 out_rx,
@@ -434,33 +432,14 @@ mod app {
         }
     }
 
-    /// The wire fault code of a board fault (the controller holds it as
-    /// an emergency stop until it has kinds of its own for these).
-    fn board_fault_code(fault: BoardFault) -> FaultCode {
+    /// The controller's fault kind of a board fault condition. A driver
+    /// fault and the E-stop share the break input, so both are an
+    /// emergency stop (not `Actuator { motor }`: the board cannot tell which
+    /// driver, or whether it was a driver at all).
+    fn board_fault_kind(fault: BoardFault) -> FaultKind {
         match fault {
-            BoardFault::HardwareBreak => FaultCode::EmergencyStop,
-            BoardFault::ForceAdcStalled => FaultCode::ForceSensor,
-            BoardFault::TickOverruns => FaultCode::Overrun,
-        }
-    }
-
-    /// Telemetry of a tick in which the controller is held in Boot: no
-    /// position (not homed), zero drive, the measured force.
-    fn held_telemetry(app: &App, seq: u32, now_us: u64, force_counts: [i16; 3]) -> Telemetry {
-        let spec = &app.config().spec;
-        let force = [0, 1, 2].map(|i| spec.force_n(force_counts[i], spec.force_zero_counts[i]));
-        Telemetry {
-            seq,
-            time_us: now_us,
-            theta_rad: [0.0; 3],
-            x_m: [0.0; 3],
-            force_n: force,
-            voltage_v: [0.0; 3],
-            reference_x_m: [0.0; 3],
-            reference_force_n: [0.0; 3],
-            state: StateId::Boot,
-            fault_flags: app.fault_flags(),
-            overruns: 0,
+            BoardFault::HardwareBreak => FaultKind::EmergencyStop,
+            BoardFault::ForceAdcStalled => FaultKind::ForceSensorStale,
         }
     }
 
@@ -477,46 +456,45 @@ mod app {
         let reading = t.force.read();
         force_adc::latch(reading.counts);
         t.force_fresh.tick(reading.fresh);
-        let pressed = t
+        let home_pressed = t
             .home_press
             .update(t.home_button.is_high(), HOME_BUTTON_HOLD_TICKS);
-        let conditions = BoardConditions {
+        let condition = BoardConditions {
             break_active: t.pwm.take_break(),
             force_stale: t.force_fresh.is_stale(FORCE_STALE_TICKS),
-            overruns_exceeded: t.overruns.consecutive() >= OVERRUN_FAULT_AFTER,
-        };
+        }
+        .fault();
+        let overran = core::mem::take(&mut t.overran);
+        if home_pressed && t.home_tx.try_send(Incoming::LocalHome).is_err() {
+            HOME_DROPPED.fetch_add(1, Ordering::Relaxed);
+        }
 
-        let (mut telemetry, fault, board_fault) = cx.shared.device.lock(|d| {
+        let (telemetry, fault) = cx.shared.device.lock(|d| {
             let app = d.app_mut();
+            if overran {
+                app.count_overrun();
+            }
             if heartbeat {
                 app.heartbeat();
             }
             if estop {
                 app.raise_fault(FaultKind::EmergencyStop);
             }
-            let board_fault = conditions.fault_to_raise(matches!(app.state(), State::Fault(_)));
-            if board_fault.is_some() {
-                app.raise_fault(FaultKind::EmergencyStop);
+            if let Some(f) = condition {
+                app.report_condition(board_fault_kind(f));
             }
-            let hold = t
-                .boot_hold
-                .hold(HOMING_START, app.state() == State::Boot, pressed);
-            let telemetry = if hold {
-                t.held_seq = t.held_seq.wrapping_add(1);
-                held_telemetry(d.app(), t.held_seq, now_us, reading.counts)
-            } else {
-                d.poll_tick(now_us).telemetry
-            };
+            let telemetry = d.poll_tick(now_us).telemetry;
             let fault = match d.app().state() {
                 State::Fault(kind) => Some((kind.code(), kind.detail())),
                 _ => None,
             };
-            (telemetry, fault, board_fault)
+            (telemetry, fault)
         });
 
         // The output gate: in Fault every leg's channel is forced low at
-        // once (the duties are zero too); MOE comes back only outside
-        // Fault (after a break: once the break input is released).
+        // once (the controller's actuation is the brake: zero duty); MOE
+        // comes back only outside Fault (after a break: once the break
+        // input is released and the fault cleared).
         let faulted = fault.is_some();
         t.pwm.set_running(!faulted);
         if !faulted && !t.pwm.outputs_enabled() {
@@ -525,28 +503,26 @@ mod app {
         t.motor_enable.set_state((!faulted || BRAKE_IN_FAULT).into());
         t.pwm.clear_update();
 
-        if let Some(f) = board_fault {
-            // Logged by `telemetry` (no logging in the tick: the logger's
-            // code has panic paths of its own).
-            send_or_count(&mut t.out, Outgoing::Fault(board_fault_code(f), 0));
-        }
-        if let (Some((code, detail)), false) = (fault, t.was_fault) {
+        // A `Fault` message when the controller enters Fault or its fault
+        // changes (an emergency stop replaces any other). Logged by
+        // `telemetry` (no logging in the tick: the logger's code has panic
+        // paths of its own).
+        if let Some((code, detail)) = fault.filter(|_| fault != t.reported_fault) {
             send_or_count(&mut t.out, Outgoing::Fault(code, detail));
         }
-        t.was_fault = faulted;
+        t.reported_fault = fault;
         t.decimation += 1;
         if t.decimation >= TELEMETRY_DECIMATION {
             t.decimation = 0;
-            telemetry.overruns = t.overruns.total();
             send_or_count(&mut t.out, Outgoing::Telemetry(telemetry));
         }
         ADC_RESTARTS.store(t.force.restarts(), Ordering::Relaxed);
 
         let took_us = Mono::now().ticks().saturating_sub(now_us) as u32;
         TICK_MAX_US.fetch_max(took_us, Ordering::Relaxed);
-        // Overrun: the next period already started (UIF set again).
-        t.overruns.end_of_tick(t.timer.pending());
-        OVERRUNS.store(t.overruns.total(), Ordering::Relaxed);
+        // Overrun: the next period already started (UIF set again). The
+        // controller counts it at the next tick.
+        t.overran = t.timer.pending();
         t.watchdog.feed();
     }
 
@@ -644,7 +620,8 @@ mod app {
     #[task(priority = 1, shared = [device], local = [cmd_rx, out_cmd, last_ack: Option<(u32, Outgoing)> = None])]
     async fn commands(mut cx: commands::Context) {
         while let Ok(incoming) = cx.local.cmd_rx.recv().await {
-            let msg = match incoming {
+            // `seq`: the host's sequence number; none for the local Home.
+            let (seq, command) = match incoming {
                 Incoming::HelloMismatch => {
                     defmt::warn!("Hello with another protocol major version");
                     let _ = cx.local.out_cmd.send(Outgoing::HelloReply).await;
@@ -654,24 +631,22 @@ mod app {
                     let _ = cx.local.out_cmd.send(Outgoing::LinkError(errors)).await;
                     continue;
                 }
-                Incoming::Msg(msg) => msg,
-            };
-            let (seq, command) = match msg {
-                HostMsg::Hello { .. } => {
+                Incoming::LocalHome => (None, Command::Home),
+                Incoming::Msg(HostMsg::Hello { .. }) => {
                     let _ = cx.local.out_cmd.send(Outgoing::HelloReply).await;
                     continue;
                 }
-                HostMsg::Heartbeat => {
+                Incoming::Msg(HostMsg::Heartbeat) => {
                     // Handled by the RX drain and the tick (never queued).
                     continue;
                 }
-                HostMsg::Command { seq, command } => (seq, command),
-                HostMsg::Sensors { .. } | HostMsg::Exit => {
+                Incoming::Msg(HostMsg::Command { seq, command }) => (Some(seq), command),
+                Incoming::Msg(HostMsg::Sensors { .. } | HostMsg::Exit) => {
                     defmt::debug!("processor-in-the-loop message ignored on this board");
                     continue;
                 }
             };
-            if let Some((last, reply)) = *cx.local.last_ack {
+            if let (Some((last, reply)), Some(seq)) = (*cx.local.last_ack, seq) {
                 if last == seq {
                     let _ = cx.local.out_cmd.send(reply).await;
                     continue;
@@ -697,6 +672,13 @@ mod app {
                 defmt::debug!("commit: lock held {} us", (Mono::now() - t1).ticks());
                 r
             });
+            let Some(seq) = seq else {
+                match result {
+                    Ok(()) => defmt::info!("Home from the user button: applied"),
+                    Err(e) => defmt::warn!("Home from the user button: refused ({})", e),
+                }
+                continue;
+            };
             let reply = match result {
                 Ok(()) => {
                     defmt::debug!("{}: applied (copy {} us)", command.name(), copy_us);
@@ -723,12 +705,15 @@ mod app {
             if second_half {
                 continue;
             }
-            let state = cx.shared.device.lock(|d| d.app().state().id());
+            let (state, overruns) = cx
+                .shared
+                .device
+                .lock(|d| (d.app().state().id(), d.app().overruns()));
             let (tx_dropped, tx_errors) = cx.shared.tx.lock(|tx| (tx.dropped_frames(), tx.dma_errors()));
             defmt::info!(
-                "state {} overruns {} tick max {} us | rx ok {} frame err {} line err {} cmd dropped {} | tx dropped {} dma err {} out dropped {} | adc restarts {}",
+                "state {} overruns {} tick max {} us | rx ok {} frame err {} line err {} cmd dropped {} | tx dropped {} dma err {} out dropped {} | adc restarts {} | local home dropped {}",
                 state as u8,
-                OVERRUNS.load(Ordering::Relaxed),
+                overruns,
                 TICK_MAX_US.load(Ordering::Relaxed),
                 FRAMES_OK.load(Ordering::Relaxed),
                 FRAME_ERRORS.load(Ordering::Relaxed),
@@ -738,6 +723,7 @@ mod app {
                 tx_errors,
                 OUT_DROPPED.load(Ordering::Relaxed),
                 ADC_RESTARTS.load(Ordering::Relaxed),
+                HOME_DROPPED.load(Ordering::Relaxed),
             );
         }
     }

@@ -5,9 +5,10 @@
 //! interrupt is the tick task. URS = 1 (§20.4.1): only an overflow sets
 //! UIF, not the UG that loads the prescaler.
 //!
-//! Overruns are counted from UIF alone: the tick clears it first thing;
-//! if it is set again when the tick ends, the next period has already
-//! begun (`delta_board_logic::monitor::OverrunCounter`).
+//! Overruns are seen on UIF alone: the tick clears it first thing; if it
+//! is set again when the tick ends, the next period has already begun, and
+//! the next tick reports it to the controller (`App::count_overrun`, with
+//! `Config::overrun_detection = Reported`: no timestamps involved).
 
 use delta_board_logic::timing::microsecond_timer;
 use stm32f4xx_hal::pac;

@@ -12,9 +12,8 @@
 //! * [`force`]: oversampled force ADC: means, tare, VDDA.
 //! * [`iwdg`]: independent watchdog prescaler/reload for a timeout.
 //! * [`timing`]: timer periods (centre-aligned PWM, tick), USART baud divider.
-//! * [`monitor`]: tick overruns from the pending flag, data staleness,
-//!   button debouncing, the board's own fault conditions.
-//! * [`homing`]: when the board lets the controller start homing.
+//! * [`monitor`]: data staleness, button debouncing, the board's own fault
+//!   conditions.
 //! * [`crash`]: the record a fault handler leaves for the next boot.
 //! * [`bounded_wait`]: every wait for hardware has a bound.
 //!
@@ -32,7 +31,6 @@ pub mod direction;
 pub mod dma;
 pub mod encoder;
 pub mod force;
-pub mod homing;
 pub mod iwdg;
 pub mod monitor;
 pub mod rx_ring;

@@ -1,48 +1,7 @@
-//! Per-tick monitors of the board: tick overruns (from the tick timer's
-//! pending flag), staleness of a DMA-fed input, a debounced button, and
-//! the board's own fault conditions.
-
-/// Tick overruns counted from the tick timer's update flag: when a tick
-/// ends and the flag (TIMx_SR UIF, cleared when the tick started) is set
-/// again, the next period already began, so this tick overran. No
-/// timestamps involved: a flag set by the hardware at the period boundary.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct OverrunCounter {
-    total: u32,
-    consecutive: u32,
-}
-
-impl OverrunCounter {
-    /// No overruns yet.
-    pub const fn new() -> Self {
-        Self {
-            total: 0,
-            consecutive: 0,
-        }
-    }
-
-    /// Records the end of a tick; `pending_again` is the timer's update
-    /// flag read then. Returns the number of consecutive overruns.
-    pub fn end_of_tick(&mut self, pending_again: bool) -> u32 {
-        if pending_again {
-            self.total = self.total.saturating_add(1);
-            self.consecutive = self.consecutive.saturating_add(1);
-        } else {
-            self.consecutive = 0;
-        }
-        self.consecutive
-    }
-
-    /// Overruns since boot.
-    pub fn total(&self) -> u32 {
-        self.total
-    }
-
-    /// Overruns in a row up to the last tick.
-    pub fn consecutive(&self) -> u32 {
-        self.consecutive
-    }
-}
+//! Per-tick monitors of the board: staleness of a DMA-fed input, a
+//! debounced button, and the board's own fault conditions. (Tick overruns
+//! are the controller's: the board reports each late tick, seen on the tick
+//! timer's pending flag, with `App::count_overrun`.)
 
 /// Ticks since an input last showed new data (for the force ADC: the DMA
 /// stream's half- or full-transfer flag, set twice per tick when the ADC
@@ -102,17 +61,19 @@ impl HeldButton {
     }
 }
 
-/// A fault the board detects itself (the controller detects the others).
+/// A fault condition the board detects itself (the controller detects the
+/// others). The firmware reports it to the controller before every tick
+/// while it lasts (`App::report_condition`), so a `ClearFault` is refused
+/// until it is gone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BoardFault {
     /// The TIM1 break input is or was active (driver fault line or E-stop
-    /// loop): the hardware already cleared the outputs.
+    /// loop; the two share the one input and cannot be told apart): the
+    /// hardware already cleared the outputs.
     HardwareBreak,
     /// The force ADC's DMA stream stopped delivering scans (ADC overrun,
     /// DMA error, trigger lost).
     ForceAdcStalled,
-    /// Too many consecutive tick overruns.
-    TickOverruns,
 }
 
 /// What the board saw in one tick.
@@ -122,25 +83,16 @@ pub struct BoardConditions {
     pub break_active: bool,
     /// The force input is stale.
     pub force_stale: bool,
-    /// Consecutive overruns beyond the limit.
-    pub overruns_exceeded: bool,
 }
 
 impl BoardConditions {
-    /// The board fault to raise in the controller, if any: only when the
-    /// controller is not in Fault already (it stays there until the host
-    /// clears it; a condition that persists is raised again right after).
-    /// The break comes first: it is the one that already acted.
-    pub fn fault_to_raise(&self, controller_in_fault: bool) -> Option<BoardFault> {
-        if controller_in_fault {
-            return None;
-        }
+    /// The condition to report this tick, if any. The break comes first:
+    /// it is the one that already acted.
+    pub fn fault(&self) -> Option<BoardFault> {
         if self.break_active {
             Some(BoardFault::HardwareBreak)
         } else if self.force_stale {
             Some(BoardFault::ForceAdcStalled)
-        } else if self.overruns_exceeded {
-            Some(BoardFault::TickOverruns)
         } else {
             None
         }
@@ -150,17 +102,6 @@ impl BoardConditions {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn overruns_count_pending_flags_and_runs_of_them() {
-        let mut c = OverrunCounter::new();
-        assert_eq!(c.end_of_tick(false), 0);
-        assert_eq!(c.end_of_tick(true), 1);
-        assert_eq!(c.end_of_tick(true), 2);
-        assert_eq!(c.end_of_tick(false), 0);
-        assert_eq!(c.end_of_tick(true), 1);
-        assert_eq!((c.total(), c.consecutive()), (3, 1));
-    }
 
     #[test]
     fn an_input_is_stale_after_the_limit_and_fresh_again_on_data() {
@@ -190,25 +131,17 @@ mod tests {
     }
 
     #[test]
-    fn board_faults_are_raised_only_outside_fault_and_break_first() {
-        let all = BoardConditions {
+    fn the_break_is_reported_first() {
+        let both = BoardConditions {
             break_active: true,
             force_stale: true,
-            overruns_exceeded: true,
         };
-        assert_eq!(all.fault_to_raise(false), Some(BoardFault::HardwareBreak));
-        assert_eq!(all.fault_to_raise(true), None);
+        assert_eq!(both.fault(), Some(BoardFault::HardwareBreak));
         let adc = BoardConditions {
             force_stale: true,
-            overruns_exceeded: true,
             ..Default::default()
         };
-        assert_eq!(adc.fault_to_raise(false), Some(BoardFault::ForceAdcStalled));
-        let late = BoardConditions {
-            overruns_exceeded: true,
-            ..Default::default()
-        };
-        assert_eq!(late.fault_to_raise(false), Some(BoardFault::TickOverruns));
-        assert_eq!(BoardConditions::default().fault_to_raise(false), None);
+        assert_eq!(adc.fault(), Some(BoardFault::ForceAdcStalled));
+        assert_eq!(BoardConditions::default().fault(), None);
     }
 }
