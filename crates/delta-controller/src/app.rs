@@ -790,24 +790,23 @@ impl App {
     /// telemetry. Bounded time (closed-form kinematics, no loops beyond the
     /// three joints); never panics.
     pub fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Outputs {
-        let reported = core::mem::take(&mut self.overrun_reported);
-        let late = reported
-            || match self.config.overrun_detection {
-                OverrunDetection::Timestamps => {
-                    let mut late = false;
-                    if let Some(last) = self.last_now_us {
-                        let period = self.config.period_us();
-                        if now_us.saturating_sub(last).saturating_mul(2) > period.saturating_mul(3) {
-                            self.overruns = self.overruns.saturating_add(1);
-                            late = true;
-                        }
+        let timed_late = match self.config.overrun_detection {
+            OverrunDetection::Timestamps => {
+                let mut late = false;
+                if let Some(last) = self.last_now_us {
+                    let period = self.config.period_us();
+                    if now_us.saturating_sub(last).saturating_mul(2) > period.saturating_mul(3) {
+                        self.overruns = self.overruns.saturating_add(1);
+                        late = true;
                     }
-                    self.last_now_us = Some(now_us);
-                    late
                 }
-                // Only what `count_overrun` reported (and counted).
-                OverrunDetection::Reported => false,
-            };
+                self.last_now_us = Some(now_us);
+                late
+            }
+            OverrunDetection::Reported => false,
+        };
+        // A late tick `count_overrun` reported (and counted already).
+        let late = core::mem::take(&mut self.overrun_reported) || timed_late;
         let board = self.board_condition.take().map_or(Ok(()), Err);
         if self.heartbeat_pending {
             self.last_heartbeat_us = now_us;
