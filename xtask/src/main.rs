@@ -98,17 +98,25 @@ fn ensure_qemu() -> Result<(), String> {
     Ok(())
 }
 
+/// Whether an executable file `name` is in a directory of PATH. (flip-link
+/// cannot be asked for its version: it runs the linker, `rust-lld`, which
+/// is on PATH only inside cargo's link step.)
+fn on_path(name: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|dir| dir.join(name).is_file()))
+}
+
 /// Installs `flip-link` (the STM32 board's linker wrapper: the stack below
 /// the statics, so an overflow faults instead of corrupting them) with
 /// `cargo install` from crates.io when it is not on PATH.
 fn ensure_flip_link(cargo: &str) -> Result<(), String> {
-    if output("flip-link", &["--version"]).is_some() {
+    if on_path("flip-link") {
         say("flip-link is installed");
         return Ok(());
     }
     say("flip-link is missing: installing it with `cargo install flip-link` (the STM32 board links with it)");
     run(cargo, &["install", "--locked", "flip-link"])?;
-    if output("flip-link", &["--version"]).is_none() {
+    if !on_path("flip-link") {
         return Err("flip-link still not found after cargo install (is ~/.cargo/bin on PATH?)".into());
     }
     Ok(())
