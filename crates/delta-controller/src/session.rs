@@ -98,6 +98,60 @@ fn is_older(seq: u32, last: u32) -> bool {
     (seq.wrapping_sub(last) as i32) < 0
 }
 
+/// What to do with an acknowledged command of sequence number `seq`
+/// ([`Acks::check`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AckVerdict<R> {
+    /// A new command: apply it and [`Acks::record`] the reply.
+    New,
+    /// The last command again (its acknowledgement was lost): answer with
+    /// the same reply, do not apply it again.
+    Repeat(R),
+    /// Older than the last command (a reordered copy): ignore it.
+    Stale,
+}
+
+/// The device's rule for acknowledged commands, shared by [`Session`] and
+/// the STM32 board: each sequence number is applied at most once, a repeat
+/// of the last one is answered from the cache, an older one is ignored, and
+/// a new handshake starts the numbering afresh. `R` is the board's reply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Acks<R> {
+    last: Option<(u32, R)>,
+}
+
+impl<R: Copy> Default for Acks<R> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<R: Copy> Acks<R> {
+    /// No command seen yet.
+    pub const fn new() -> Self {
+        Self { last: None }
+    }
+
+    /// The verdict on command `seq`.
+    pub fn check(&self, seq: u32) -> AckVerdict<R> {
+        match self.last {
+            Some((last, reply)) if last == seq => AckVerdict::Repeat(reply),
+            Some((last, _)) if is_older(seq, last) => AckVerdict::Stale,
+            _ => AckVerdict::New,
+        }
+    }
+
+    /// Remembers the reply to the new command `seq`.
+    pub fn record(&mut self, seq: u32, reply: R) {
+        self.last = Some((seq, reply));
+    }
+
+    /// A new session (a `Hello`): the host numbers its commands afresh.
+    pub fn reset(&mut self) {
+        self.last = None;
+    }
+}
+
 const REPLY_CAP: usize = 2 * MAX_FRAME;
 
 /// The device side of a session (see the module documentation): feed it
@@ -114,7 +168,7 @@ pub struct Session {
     last_seq: Option<u32>,
     reply: [u8; REPLY_CAP],
     reply_len: usize,
-    last_command: Option<(u32, DeviceMsg)>,
+    acks: Acks<DeviceMsg>,
     stats: SessionStats,
     watchdog_fired: bool,
 }
@@ -135,7 +189,7 @@ impl Session {
             last_seq: None,
             reply: [0; REPLY_CAP],
             reply_len: 0,
-            last_command: None,
+            acks: Acks::new(),
             stats: SessionStats::default(),
             watchdog_fired: false,
         })
@@ -233,21 +287,21 @@ impl Session {
             HostMsg::Hello { .. } => {
                 // A new session: the host numbers its frames afresh.
                 self.last_seq = None;
-                self.last_command = None;
+                self.acks.reset();
                 self.stats.hellos = self.stats.hellos.saturating_add(1);
                 Self::send_msg(port, &self.hello_reply());
             }
             HostMsg::Command { seq, command } => {
-                let reply = match self.last_command {
-                    Some((last, reply)) if last == seq => {
+                let reply = match self.acks.check(seq) {
+                    AckVerdict::Repeat(reply) => {
                         self.stats.command_repeats = self.stats.command_repeats.saturating_add(1);
                         reply
                     }
-                    Some((last, _)) if is_older(seq, last) => {
+                    AckVerdict::Stale => {
                         self.stats.stale_commands = self.stats.stale_commands.saturating_add(1);
                         return Event::Continue;
                     }
-                    _ => {
+                    AckVerdict::New => {
                         let reply = match self.app.handle(&command) {
                             Ok(()) => {
                                 self.stats.applied = self.stats.applied.saturating_add(1);
@@ -262,7 +316,7 @@ impl Session {
                                 }
                             }
                         };
-                        self.last_command = Some((seq, reply));
+                        self.acks.record(seq, reply);
                         reply
                     }
                 };

@@ -1,5 +1,5 @@
-//! The host link's board side: what travels between the tasks, the
-//! transmit byte queue, and the board's own replies. The messages and their
+//! The host link's board side: what travels between the tasks and the
+//! board's own replies (the bytes move in `serial.rs`). The messages and their
 //! payloads are `delta_proto`'s (shared with the controller, the QEMU
 //! firmware and the host).
 
@@ -15,7 +15,8 @@ pub const TICK_RATE_HZ: u32 = 1000;
 /// 50 Hz uses about half the link and leaves room for replies.
 pub const TELEMETRY_DECIMATION: u32 = 20;
 
-/// What the serial receive interrupt hands to the command task.
+/// What the serial receive interrupts (and the tick, for the local Home)
+/// hand to the command task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Incoming {
     /// A decoded, CRC-checked message.
@@ -25,6 +26,8 @@ pub enum Incoming {
     HelloMismatch,
     /// A frame that did not decode; the decoder's error count so far.
     FrameError(u32),
+    /// The user button was held: a local `Command::Home` (from the tick).
+    LocalHome,
 }
 
 /// What the tasks hand to the telemetry (transmit) task.
@@ -58,63 +61,5 @@ pub fn outgoing_msg(out: &Outgoing) -> DeviceMsg {
         Outgoing::Applied(seq, command) => DeviceMsg::Applied { seq, command },
         Outgoing::Refused(seq, command, reason) => DeviceMsg::Refused { seq, command, reason },
         Outgoing::LinkError(errors) => DeviceMsg::LinkError { errors },
-    }
-}
-
-/// Transmit byte queue between the telemetry task (producer, whole frames)
-/// and the USART2 interrupt (consumer, one byte per TXE).
-pub struct TxQueue<const N: usize> {
-    buf: [u8; N],
-    head: usize,
-    len: usize,
-    /// Frames dropped because the queue was full.
-    pub dropped_frames: u32,
-}
-
-impl<const N: usize> TxQueue<N> {
-    /// An empty queue.
-    pub const fn new() -> Self {
-        Self {
-            buf: [0; N],
-            head: 0,
-            len: 0,
-            dropped_frames: 0,
-        }
-    }
-
-    /// Appends the whole `frame`, or nothing (and counts a drop) when it
-    /// does not fit: a partial frame would only cost the host a resync.
-    pub fn push_frame(&mut self, frame: &[u8]) -> bool {
-        if N - self.len < frame.len() {
-            self.dropped_frames = self.dropped_frames.wrapping_add(1);
-            return false;
-        }
-        for &b in frame {
-            self.buf[(self.head + self.len) % N] = b;
-            self.len += 1;
-        }
-        true
-    }
-
-    /// Takes the oldest byte.
-    pub fn pop(&mut self) -> Option<u8> {
-        if self.len == 0 {
-            return None;
-        }
-        let b = self.buf[self.head];
-        self.head = (self.head + 1) % N;
-        self.len -= 1;
-        Some(b)
-    }
-
-    /// True when nothing is queued.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-}
-
-impl<const N: usize> Default for TxQueue<N> {
-    fn default() -> Self {
-        Self::new()
     }
 }
