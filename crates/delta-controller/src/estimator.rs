@@ -8,7 +8,6 @@
 use delta_core::configuration::Configuration;
 use delta_core::control::Measurement;
 use delta_core::filters::{DerivativeEstimator, FilterError};
-use delta_core::kinematics::forward_kinematics_roots;
 use delta_core::nalgebra::Vector3;
 use delta_core::{Geometry, KinematicsError};
 use delta_proto::{DeviceSpec, SensorFrame};
@@ -178,12 +177,8 @@ impl Estimator {
         theta: &Vector3<f32>,
         theta_dot: &Vector3<f32>,
     ) -> Result<(Configuration<f32>, Vector3<f32>), KinematicsError> {
-        let [a, b] = forward_kinematics_roots(&self.geometry, theta)?;
-        let x = match self.previous_x_m {
-            Some(p) if (b - p).norm_squared() < (a - p).norm_squared() => b,
-            _ => a,
-        };
-        let configuration = Configuration::at(&self.geometry, &x, theta)?;
+        let configuration = Configuration::near(&self.geometry, theta, self.previous_x_m.as_ref())?;
+        let x = configuration.x_m;
         let x_dot = configuration.platform_velocity(theta_dot);
         if x.iter().chain(x_dot.iter()).all(|v| v.is_finite()) {
             Ok((configuration, x_dot))

@@ -1,68 +1,137 @@
-//! [`Configuration`]: the kinematic state of one instant — actuated angles,
-//! platform position, the Jacobian, the passive angles and the leg
-//! Jacobians — computed once (by the device's state estimator, once per
-//! control tick) and shared by everything that needs it that tick: the
-//! control law (Jᵀ E), the gravity compensation
+//! [`Configuration`]: the kinematic state of one instant — actuated angles
+//! and their sines and cosines, platform position, the rod vectors, the
+//! Jacobian and the inverse of the rod matrix — computed once (by the
+//! device's state estimator, once per control tick; by the plant once per
+//! right-hand side) and shared by everything that needs it: the control
+//! law (Jᵀ E), the gravity compensation
 //! ([`crate::dynamics::DeltaModel::gravity_at`]), the mass matrix and
 //! velocity terms of the model-based laws, and the output stage.
+//!
+//! Every sine and cosine of the tick is taken here, once: the three of the
+//! actuated angles. The passive angles are never needed as angles in the
+//! tick: their sines and cosines follow from the rod directions
+//! ([`Configuration::leg`]), without arctangents.
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::KinematicsError;
-use crate::geometry::{Geometry, LEGS};
-use crate::jacobian::{jacobian, leg_jacobian};
-use crate::kinematics::{forward_kinematics_roots, passive_angles};
+use crate::geometry::{from_leg_frame, to_leg_frame, Geometry, LEGS};
+use crate::jacobian::{jacobian_of_rods, rod_vectors};
+use crate::kinematics::{forward_kinematics_of_centres, sines_and_cosines, sphere_centres};
 use crate::Real;
 
-/// One leg's sub-chain at a [`Configuration`].
+/// One leg's sub-chain at a [`Configuration`]: the sines and cosines of its
+/// coordinates q_i = (θ_i1, θ_i2, θ_i3) (3.4.35)-(3.4.38) and of
+/// φ_i = θ_i1 + θ_i2, from the rod direction. Control tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegState<T> {
-    /// Leg coordinates q_i = (θ_i1, θ_i2, θ_i3), rad: the actuated angle and
-    /// the two passive rod angles (3.4.35)-(3.4.38).
-    pub q_rad: Vector3<T>,
-    /// J_i = ∂O_i5/∂q_i (3.7.8), m/rad: maps the leg rates to the velocity
-    /// of the rod midpoint, which is the platform velocity.
-    pub jacobian: Matrix3<T>,
+    /// (sin θ_i1, sin θ_i2, sin θ_i3).
+    pub sin_q: Vector3<T>,
+    /// (cos θ_i1, cos θ_i2, cos θ_i3).
+    pub cos_q: Vector3<T>,
+    /// sin(θ_i1 + θ_i2).
+    pub sin_phi: T,
+    /// cos(θ_i1 + θ_i2).
+    pub cos_phi: T,
+}
+
+impl<T: Real> LegState<T> {
+    /// The leg coordinates q_i = (θ_i1, θ_i2, θ_i3), rad (θ_i2 ∈ (−π, π],
+    /// θ_i3 ∈ [−π/2, π/2]), `theta1_rad` being the actuated angle. Two
+    /// arctangents: offline (reports, tests), not needed by the tick.
+    pub fn q_rad(&self, theta1_rad: T) -> Vector3<T> {
+        Vector3::new(
+            theta1_rad,
+            self.sin_q[1].atan2(self.cos_q[1]),
+            self.sin_q[2].atan2(self.cos_q[2]),
+        )
+    }
+
+    /// J_i = ∂O_i5/∂q_i (3.7.8) of leg `leg`, m/rad, base frame: maps the
+    /// leg rates to the velocity of the rod midpoint (the platform
+    /// velocity). In the leg frame its columns are (0, −a_1 cos θ_i1 −
+    /// a_2 cos θ_i3 cos φ, −a_1 sin θ_i1 − a_2 cos θ_i3 sin φ),
+    /// a_2 cos θ_i3 (0, −cos φ, −sin φ) and a_2 (cos θ_i3, sin φ sin θ_i3,
+    /// −cos φ sin θ_i3). Control tick capable (no trigonometry).
+    pub fn jacobian(&self, g: &Geometry<T>, leg: usize) -> Matrix3<T> {
+        let (a1, a2) = (g.lower_arm_m, g.rod_m);
+        let (s1, c1) = (self.sin_q[0], self.cos_q[0]);
+        let (s3, c3) = (self.sin_q[2], self.cos_q[2]);
+        let (sp, cp) = (self.sin_phi, self.cos_phi);
+        let z = T::zero();
+        let col1 = Vector3::new(z, -cp, -sp) * (a2 * c3);
+        let col0 = Vector3::new(z, col1.y - a1 * c1, col1.z - a1 * s1);
+        let col2 = Vector3::new(c3, sp * s3, -cp * s3) * a2;
+        let mut j = Matrix3::zeros();
+        for (k, col) in [col0, col1, col2].iter().enumerate() {
+            j.set_column(k, &from_leg_frame(leg, col));
+        }
+        j
+    }
+}
+
+/// The base-frame axes on which the rod's motion shows its passive rates:
+/// e_φ = R_i (0, −cos φ, −sin φ) (∂n/∂φ = cos θ_i3 e_φ) and the leg's x
+/// axis e_x = R_i (1, 0, 0) (∂n/∂θ_i3 · e_x = cos θ_i3).
+pub(crate) fn passive_axes<T: Real>(leg: usize, s: &LegState<T>) -> (Vector3<T>, Vector3<T>) {
+    let (ca, sa) = crate::geometry::leg_rotation::<T>(leg);
+    let e_phi = from_leg_frame(leg, &Vector3::new(T::zero(), -s.cos_phi, -s.sin_phi));
+    (e_phi, Vector3::new(ca, sa, T::zero()))
 }
 
 /// The kinematic state of the mechanism at one instant (see the module
 /// documentation). All fields are consistent with each other: `x_m` is the
-/// forward kinematics of `theta_rad`, `jacobian` J(x, θ) of (3.6.8), `legs`
-/// the passive angles and leg Jacobians at (x, θ).
+/// forward kinematics of `theta_rad`, `rods_m` the rod vectors at (x, θ),
+/// `jacobian` J(x, θ) of (3.6.8) and `rods_inverse_per_m` the inverse of
+/// the matrix whose rows are the rod vectors.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Configuration<T> {
     /// Actuated joint angles θ, rad.
     pub theta_rad: Vector3<T>,
+    /// sin θ, each computed once.
+    pub sin_theta: Vector3<T>,
+    /// cos θ, each computed once.
+    pub cos_theta: Vector3<T>,
     /// Platform position x, m.
     pub x_m: Vector3<T>,
     /// J = ∂x/∂θ = −J_x⁻¹ J_q (3.6.8), m/rad: ẋ = J θ̇, τ = Jᵀ F.
     pub jacobian: Matrix3<T>,
-    /// The three leg sub-chains.
-    pub legs: [LegState<T>; LEGS],
+    /// Row i: the rod vector u_i = P_i − O_i2 of leg i (|u_i| = a_2), m,
+    /// base frame; J_x = 2 U (3.6.3).
+    pub rods_m: Matrix3<T>,
+    /// U⁻¹, 1/m (closed form): J = U⁻¹ diag(u_i·∂O_i2/∂θ_i1), and the
+    /// platform acceleration of the velocity terms.
+    pub rods_inverse_per_m: Matrix3<T>,
 }
 
 impl<T: Real> Default for Configuration<T> {
     /// All zeros: the placeholder of an estimator whose encoders are not
     /// referenced yet (never a valid configuration of the mechanism).
     fn default() -> Self {
-        let leg = LegState {
-            q_rad: Vector3::zeros(),
-            jacobian: Matrix3::zeros(),
-        };
         Self {
             theta_rad: Vector3::zeros(),
+            sin_theta: Vector3::zeros(),
+            cos_theta: Vector3::zeros(),
             x_m: Vector3::zeros(),
             jacobian: Matrix3::zeros(),
-            legs: [leg; LEGS],
+            rods_m: Matrix3::zeros(),
+            rods_inverse_per_m: Matrix3::zeros(),
         }
     }
 }
 
+fn finite<T: Real>(v: &Vector3<T>) -> Result<(), KinematicsError> {
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(())
+    } else {
+        Err(KinematicsError::NonFinite)
+    }
+}
+
 impl<T: Real> Configuration<T> {
-    /// The configuration at a known pair (x, θ) (e.g. the estimator's
-    /// forward-kinematics root): J (3.6.8), the passive angles
-    /// (3.4.35)-(3.4.38) and the leg Jacobians (3.7.8). `Singular` at a
-    /// parallel singularity. Control tick.
+    /// The configuration at a known pair (x, θ) (e.g. a forward-kinematics
+    /// root): the sines and cosines of θ, the rod vectors, J (3.6.8) and
+    /// U⁻¹. `Singular` at a parallel singularity. Control tick.
     ///
     /// ```
     /// use delta_core::configuration::Configuration;
@@ -75,64 +144,145 @@ impl<T: Real> Configuration<T> {
     /// let theta = inverse_kinematics(&g, &x).unwrap();
     /// let c = Configuration::at(&g, &x, &theta).unwrap();
     /// // At home the legs are symmetric and the Jacobian is diagonal in Z.
-    /// assert!((c.legs[0].q_rad[0] - c.legs[1].q_rad[0]).abs() < 1e-12);
+    /// let (l0, l1) = (c.leg(&g, 0).unwrap(), c.leg(&g, 1).unwrap());
+    /// assert!((l0.sin_q[2] - l1.sin_q[2]).abs() < 1e-12);
     /// assert!(c.jacobian[(2, 0)] < 0.0); // θ up → platform down
     /// ```
     pub fn at(g: &Geometry<T>, x_m: &Vector3<T>, theta_rad: &Vector3<T>) -> Result<Self, KinematicsError> {
-        let j = jacobian(g, x_m, theta_rad)?;
-        let pa = passive_angles(g, x_m, theta_rad)?;
-        let zero = Vector3::zeros();
-        let mut legs = [LegState {
-            q_rad: zero,
-            jacobian: Matrix3::zeros(),
-        }; LEGS];
-        for (leg, (state, angles)) in legs.iter_mut().zip(pa.iter()).enumerate() {
-            let q = Vector3::new(theta_rad[leg], angles.theta2_rad, angles.theta3_rad);
-            let (jl, _) = leg_jacobian(g, leg, &q, &zero);
-            *state = LegState {
-                q_rad: q,
-                jacobian: jl,
-            };
-        }
-        Ok(Self {
-            theta_rad: *theta_rad,
-            x_m: *x_m,
-            jacobian: j,
-            legs,
-        })
+        finite(x_m)?;
+        finite(theta_rad)?;
+        let (s, c) = sines_and_cosines(theta_rad);
+        let centres = sphere_centres(g, &s, &c);
+        Self::assemble(g, theta_rad, s, c, x_m, &centres)
     }
 
     /// The configuration of the actuated angles `theta_rad`: the physical
     /// forward-kinematics root (closed form only, (3.5.1)-(3.5.24)), then
-    /// [`Configuration::at`]. Control tick.
+    /// as [`Configuration::at`]. Control tick.
     pub fn of(g: &Geometry<T>, theta_rad: &Vector3<T>) -> Result<Self, KinematicsError> {
-        let [x, _] = forward_kinematics_roots(g, theta_rad)?;
-        Self::at(g, &x, theta_rad)
+        Self::near(g, theta_rad, None)
     }
 
-    /// Φ_i = ∂q_i/∂θ = J_i⁻¹ J, the map from the actuated rates to the
-    /// rates of leg `leg`'s coordinates (first row e_iᵀ exactly). One 3×3
-    /// solve. Control tick.
-    pub fn leg_map(&self, leg: usize) -> Result<Matrix3<T>, KinematicsError> {
-        let state = self.legs.get(leg).ok_or(KinematicsError::Singular)?;
-        let mut p = state
-            .jacobian
-            .lu()
-            .solve(&self.jacobian)
-            .ok_or(KinematicsError::Singular)?;
-        if !p.iter().all(|v| v.is_finite()) {
+    /// As [`Configuration::of`], choosing the forward-kinematics root
+    /// nearest `previous` (the last estimate) when there is one: the
+    /// estimator of the control tick. One sine and cosine per actuated
+    /// angle, the closed-form FK refined on the chosen root only, the
+    /// Jacobian by the adjugate. Control tick.
+    pub fn near(
+        g: &Geometry<T>,
+        theta_rad: &Vector3<T>,
+        previous: Option<&Vector3<T>>,
+    ) -> Result<Self, KinematicsError> {
+        finite(theta_rad)?;
+        let (s, c) = sines_and_cosines(theta_rad);
+        let centres = sphere_centres(g, &s, &c);
+        let x = forward_kinematics_of_centres(g, &centres, previous)?;
+        Self::assemble(g, theta_rad, s, c, &x, &centres)
+    }
+
+    fn assemble(
+        g: &Geometry<T>,
+        theta_rad: &Vector3<T>,
+        sin_theta: Vector3<T>,
+        cos_theta: Vector3<T>,
+        x_m: &Vector3<T>,
+        centres: &[Vector3<T>; LEGS],
+    ) -> Result<Self, KinematicsError> {
+        let rods = rod_vectors(x_m, centres);
+        let (jacobian, inverse) = jacobian_of_rods(g, &rods, &sin_theta, &cos_theta)?;
+        Ok(Self {
+            theta_rad: *theta_rad,
+            sin_theta,
+            cos_theta,
+            x_m: *x_m,
+            jacobian,
+            rods_m: Matrix3::from_rows(&[rods[0].transpose(), rods[1].transpose(), rods[2].transpose()]),
+            rods_inverse_per_m: inverse,
+        })
+    }
+
+    /// The rod vector u_i of leg `leg` (0-based), m, base frame.
+    pub fn rod_m(&self, leg: usize) -> Vector3<T> {
+        self.rods_m.row(leg % LEGS).transpose()
+    }
+
+    /// Leg `leg`'s passive sines and cosines from its rod direction
+    /// n = u_i/a_2, which in the leg frame is (sin θ_i3, −sin φ cos θ_i3,
+    /// cos φ cos θ_i3) (3.4.35)-(3.4.38): cos θ_i3 = √(n_y² + n_z²) ≥ 0,
+    /// then θ_i2 = φ − θ_i1 by the difference formulas. One square root,
+    /// no arctangent. `Singular` when cos θ_i3 vanishes (rods along the
+    /// joint axis: J_i loses rank). Control tick.
+    pub fn leg(&self, g: &Geometry<T>, leg: usize) -> Result<LegState<T>, KinematicsError> {
+        let leg = leg % LEGS;
+        let n = to_leg_frame(leg, &self.rod_m(leg)) / g.rod_m;
+        let c3 = (n.y * n.y + n.z * n.z).sqrt();
+        if !(c3 > crate::real::<T>(1e-6)) {
             return Err(KinematicsError::Singular);
         }
-        // Row 1 is ∂θ_i1/∂θ = e_iᵀ; set it exactly.
+        let s3 = n.x;
+        let sp = -n.y / c3;
+        let cp = n.z / c3;
+        let (s1, c1) = (self.sin_theta[leg], self.cos_theta[leg]);
+        // θ2 = φ − θ1
+        let s2 = sp * c1 - cp * s1;
+        let c2 = cp * c1 + sp * s1;
+        Ok(LegState {
+            sin_q: Vector3::new(s1, s2, s3),
+            cos_q: Vector3::new(c1, c2, c3),
+            sin_phi: sp,
+            cos_phi: cp,
+        })
+    }
+
+    /// The three legs ([`Configuration::leg`]).
+    pub fn legs(&self, g: &Geometry<T>) -> Result<[LegState<T>; LEGS], KinematicsError> {
+        Ok([self.leg(g, 0)?, self.leg(g, 1)?, self.leg(g, 2)?])
+    }
+
+    /// Φ_i = ∂q_i/∂θ, the map from the actuated rates to the rates of leg
+    /// `leg`'s coordinates, in closed form: with u̇_i = (J − ∂O_i2/∂θ_i1 e_iᵀ) θ̇
+    /// and the rod's rates read off u̇_i = a_2 ṅ, φ̇ = u̇_i·e_φ/(a_2 cos θ_i3)
+    /// with e_φ = R_i (0, −cos φ, −sin φ) and θ̇_i3 = u̇_i·e_x/(a_2 cos θ_i3)
+    /// with e_x = R_i (1, 0, 0); rows e_iᵀ, φ̇-row − e_iᵀ, θ̇_i3-row. No
+    /// solve. Control tick.
+    pub fn leg_map(&self, g: &Geometry<T>, leg: usize) -> Result<Matrix3<T>, KinematicsError> {
+        let state = self.leg(g, leg)?;
+        Ok(self.leg_map_of(g, leg % LEGS, &state))
+    }
+
+    /// [`Configuration::leg_map`] for an already computed [`LegState`].
+    pub fn leg_map_of(&self, g: &Geometry<T>, leg: usize, state: &LegState<T>) -> Matrix3<T> {
+        let (phi_row, theta3_row) = self.passive_rows(g, leg, state);
+        let mut p = Matrix3::zeros();
+        p[(0, leg)] = T::one();
         for col in 0..LEGS {
-            p[(0, col)] = if col == leg { T::one() } else { T::zero() };
+            p[(1, col)] = phi_row[col];
+            p[(2, col)] = theta3_row[col];
         }
-        Ok(p)
+        p[(1, leg)] -= T::one();
+        p
+    }
+
+    /// (∂φ_i/∂θ, ∂θ_i3/∂θ) as vectors (see [`Configuration::leg_map`]).
+    pub(crate) fn passive_rows(
+        &self,
+        g: &Geometry<T>,
+        leg: usize,
+        s: &LegState<T>,
+    ) -> (Vector3<T>, Vector3<T>) {
+        let k = T::one() / (g.rod_m * s.cos_q[2]);
+        let (e_phi, e_x) = passive_axes(leg, s);
+        // u̇·e_φ = e_φᵀ J θ̇ − a_1 cos θ_i2 θ̇_i (e_φ·∂O_i2/∂θ_i1 = a_1 cos θ_i2);
+        // u̇·e_x = e_xᵀ J θ̇ (the elbow moves in the leg's y-z plane).
+        let mut phi_row = self.jacobian.tr_mul(&e_phi) * k;
+        phi_row[leg] -= g.lower_arm_m * s.cos_q[1] * k;
+        let theta3_row = self.jacobian.tr_mul(&e_x) * k;
+        (phi_row, theta3_row)
     }
 
     /// [`Configuration::leg_map`] of the three legs.
-    pub fn leg_maps(&self) -> Result<[Matrix3<T>; LEGS], KinematicsError> {
-        Ok([self.leg_map(0)?, self.leg_map(1)?, self.leg_map(2)?])
+    pub fn leg_maps(&self, g: &Geometry<T>) -> Result<[Matrix3<T>; LEGS], KinematicsError> {
+        Ok([self.leg_map(g, 0)?, self.leg_map(g, 1)?, self.leg_map(g, 2)?])
     }
 
     /// ẋ = J θ̇ (3.6.9), m/s.

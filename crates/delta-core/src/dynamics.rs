@@ -48,7 +48,11 @@
 //!   The tests check that both routes agree.
 //!
 //! Every function that takes joint angles runs the forward kinematics itself;
-//! all of them are allocation-free and usable in the control tick.
+//! the `_at` variants take the tick's [`Configuration`] instead. All of them
+//! are allocation-free and usable in the control tick; the 3×3 model is in
+//! closed form (no leg solves: the passive rates follow from the rod
+//! directions, see [`Configuration::leg_map`]; gravity from the platform's
+//! height, see [`DeltaModel::gravity_at`]).
 //!
 //! # Example
 //!
@@ -75,12 +79,16 @@ use crate::validate::{finite, non_negative, Invalid};
 use crate::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::configuration::Configuration;
+use crate::configuration::{passive_axes, Configuration, LegState};
 use crate::error::KinematicsError;
 use crate::geometry::{Geometry, GeometryError, LEGS};
-use crate::jacobian::{jacobian, leg_jacobian, leg_rates, platform_acceleration};
-use crate::kinematics::{forward_kinematics, passive_angles};
+use crate::jacobian::{leg_jacobian, leg_rates, platform_acceleration};
+use crate::kinematics::{
+    elbow_derivative_sc, elbow_second_derivative_sc, forward_kinematics, passive_angles,
+};
+use crate::mat3::solve_spd;
 use crate::real;
+use crate::trig::sin_cos;
 
 /// Why a dynamics computation could not produce a finite answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -384,9 +392,14 @@ impl<T: Real> DeltaModel<T> {
     /// Includes the actuator inertia in M_i(1,1). The same for every leg.
     /// Control tick.
     pub fn leg_mass_matrix(&self, q_leg: &Vector3<T>) -> Matrix3<T> {
+        self.leg_mass_matrix_of(&leg_state(q_leg))
+    }
+
+    /// [`DeltaModel::leg_mass_matrix`] from the leg's sines and cosines.
+    pub fn leg_mass_matrix_of(&self, leg: &LegState<T>) -> Matrix3<T> {
         let (k0, ka, krz, kb, k33) = self.leg_constants();
-        let (s2, c2) = q_leg[1].sin_cos();
-        let (s3, c3) = q_leg[2].sin_cos();
+        let (s2, c2) = (leg.sin_q[1], leg.cos_q[1]);
+        let (s3, c3) = (leg.sin_q[2], leg.cos_q[2]);
         let a = ka * c3 * c3 + krz * s3 * s3;
         let b = kb * c2 * c3;
         let d = kb * s2 * s3;
@@ -396,10 +409,10 @@ impl<T: Real> DeltaModel<T> {
     }
 
     /// ∂M_i/∂θ_i2 and ∂M_i/∂θ_i3 (M_i does not depend on θ_i1).
-    fn leg_mass_derivatives(&self, q_leg: &Vector3<T>) -> (Matrix3<T>, Matrix3<T>) {
+    fn leg_mass_derivatives(&self, leg: &LegState<T>) -> (Matrix3<T>, Matrix3<T>) {
         let (_, ka, krz, kb, _) = self.leg_constants();
-        let (s2, c2) = q_leg[1].sin_cos();
-        let (s3, c3) = q_leg[2].sin_cos();
+        let (s2, c2) = (leg.sin_q[1], leg.cos_q[1]);
+        let (s3, c3) = (leg.sin_q[2], leg.cos_q[2]);
         let two = real::<T>(2.0);
         let z = T::zero();
         let a3 = -two * (ka - krz) * s3 * c3;
@@ -415,7 +428,12 @@ impl<T: Real> DeltaModel<T> {
     /// C_i(q_i, q̇_i): velocity-product terms of one leg, N·m (4.1.14),
     /// C_i = Ṁ_i q̇_i − ½ ∂(q̇_iᵀ M_i q̇_i)/∂q_i. Control tick.
     pub fn leg_velocity_terms(&self, q_leg: &Vector3<T>, q_leg_dot: &Vector3<T>) -> Vector3<T> {
-        let (m2, m3) = self.leg_mass_derivatives(q_leg);
+        self.leg_velocity_terms_of(&leg_state(q_leg), q_leg_dot)
+    }
+
+    /// [`DeltaModel::leg_velocity_terms`] from the leg's sines and cosines.
+    pub fn leg_velocity_terms_of(&self, leg: &LegState<T>, q_leg_dot: &Vector3<T>) -> Vector3<T> {
+        let (m2, m3) = self.leg_mass_derivatives(leg);
         let half = real::<T>(0.5);
         let m_dot = m2 * q_leg_dot[1] + m3 * q_leg_dot[2];
         let quad = Vector3::new(
@@ -431,12 +449,16 @@ impl<T: Real> DeltaModel<T> {
     /// 2m_2 d cos(θ_i1 + θ_i2) cos θ_i3]. (Appendix A's sign holds for g = +9.8,
     /// not for the −9.8 of section 4.3; see ERRATA.) Control tick.
     pub fn leg_gravity(&self, q_leg: &Vector3<T>) -> Vector3<T> {
+        self.leg_gravity_of(&leg_state(q_leg))
+    }
+
+    /// [`DeltaModel::leg_gravity`] from the leg's sines and cosines.
+    pub fn leg_gravity_of(&self, leg: &LegState<T>) -> Vector3<T> {
         let (k1, kr) = self.leg_gravity_constants();
-        let s1 = q_leg[0].sin();
-        let (sp, cp) = (q_leg[0] + q_leg[1]).sin_cos();
-        let (s3, c3) = q_leg[2].sin_cos();
+        let (sp, cp) = (leg.sin_phi, leg.cos_phi);
+        let (s3, c3) = (leg.sin_q[2], leg.cos_q[2]);
         let g2 = -kr * sp * c3;
-        Vector3::new(-k1 * s1 + g2, g2, -kr * cp * s3)
+        Vector3::new(-k1 * leg.sin_q[0] + g2, g2, -kr * cp * s3)
     }
 
     /// (g (m_1 d_1 + m_r a_1), g m_r d).
@@ -451,71 +473,97 @@ impl<T: Real> DeltaModel<T> {
     }
 
     /// U_i: potential energy of one leg relative to the base plane, J.
-    fn leg_potential(&self, q_leg: &Vector3<T>) -> T {
+    fn leg_potential(&self, leg: &LegState<T>) -> T {
         let (k1, kr) = self.leg_gravity_constants();
-        k1 * q_leg[0].cos() + kr * (q_leg[0] + q_leg[1]).cos() * q_leg[2].cos()
+        k1 * leg.cos_q[0] + kr * leg.cos_phi * leg.cos_q[2]
     }
 
     // ---- configuration ----------------------------------------------------------
 
     fn configuration(&self, theta: &Vector3<T>) -> Result<Configuration<T>, DynamicsError> {
         check_finite(theta)?;
-        let x = forward_kinematics(&self.geometry, theta)?;
-        Ok(Configuration::at(&self.geometry, &x, theta)?)
+        Ok(Configuration::of(&self.geometry, theta)?)
     }
 
-    fn mass_with(&self, cfg: &Configuration<T>, phi: &[Matrix3<T>; LEGS]) -> Matrix3<T> {
-        let j = &cfg.jacobian;
-        let mut m = j.transpose() * j * self.inertia.platform_mass_kg;
-        for (leg, p) in cfg.legs.iter().zip(phi) {
-            let mi = self.leg_mass_matrix(&leg.q_rad);
-            m += p.transpose() * mi * p;
-        }
-        (m + m.transpose()) * real::<T>(0.5)
-    }
-
-    fn gravity_with(&self, cfg: &Configuration<T>, phi: &[Matrix3<T>; LEGS]) -> Vector3<T> {
-        let mp_g = self.inertia.platform_mass_kg * self.gravity_m_per_s2;
-        let mut g = cfg.jacobian.transpose() * Vector3::new(T::zero(), T::zero(), mp_g);
-        for (leg, p) in cfg.legs.iter().zip(phi) {
-            g += p.transpose() * self.leg_gravity(&leg.q_rad);
-        }
-        g
-    }
-
-    fn bias_with(
+    /// M and, with rates, C at `cfg` in closed form (see
+    /// [`DeltaModel::equation_terms_at`]).
+    fn mass_and_bias(
         &self,
         cfg: &Configuration<T>,
-        phi: &[Matrix3<T>; LEGS],
-        theta_dot: &Vector3<T>,
-    ) -> Result<Vector3<T>, DynamicsError> {
-        check_finite(theta_dot)?;
+        theta_dot: Option<&Vector3<T>>,
+    ) -> Result<(Matrix3<T>, Vector3<T>), DynamicsError> {
         let g = &self.geometry;
-        let (x_dot, x_ddot) =
-            platform_acceleration(g, &cfg.x_m, &cfg.theta_rad, theta_dot, &Vector3::zeros())?;
-        let mut c = cfg.jacobian.transpose() * x_ddot * self.inertia.platform_mass_kg;
-        for (leg, (state, p)) in cfg.legs.iter().zip(phi).enumerate() {
-            let q = &state.q_rad;
-            let (q_dot, q_ddot) = leg_rates(g, leg, q, &x_dot, &x_ddot)?;
-            // θ̇_i1 and θ̈_i1 = 0 are inputs; leg_rates reproduces them to rounding.
-            let q_dot = Vector3::new(theta_dot[leg], q_dot[1], q_dot[2]);
-            let q_ddot = Vector3::new(T::zero(), q_ddot[1], q_ddot[2]);
-            let mi = self.leg_mass_matrix(q);
-            let ci = self.leg_velocity_terms(q, &q_dot);
-            c += p.transpose() * (mi * q_ddot + ci);
+        let j = &cfg.jacobian;
+        let mp = self.inertia.platform_mass_kg;
+        let zero = Vector3::zeros();
+        let w = theta_dot.copied().unwrap_or(zero);
+        // Platform acceleration at θ̈ = 0: differentiating |u_i|² = a_2² twice,
+        // u_i·ẍ⁰ = θ̇_i² u_i·∂²O_i2/∂θ_i1² − |u̇_i|², u̇_i = ẋ − ∂O_i2/∂θ_i1 θ̇_i.
+        let mut elbow_curvature = [zero; LEGS];
+        let mut x_ddot0 = zero;
+        if theta_dot.is_some() {
+            let x_dot = j * w;
+            let mut r = zero;
+            for leg in 0..LEGS {
+                let (s, c) = (cfg.sin_theta[leg], cfg.cos_theta[leg]);
+                let d1 = elbow_derivative_sc(g, leg, s, c);
+                let d2 = elbow_second_derivative_sc(g, leg, s, c);
+                let u_dot = x_dot - d1 * w[leg];
+                r[leg] = w[leg] * w[leg] * cfg.rod_m(leg).dot(&d2) - u_dot.norm_squared();
+                elbow_curvature[leg] = d2;
+            }
+            x_ddot0 = cfg.rods_inverse_per_m * r;
         }
-        Ok(c)
+        let mut m = j.tr_mul(j) * mp;
+        let mut c = j.tr_mul(&x_ddot0) * mp;
+        let a2 = g.rod_m;
+        let two = real::<T>(2.0);
+        for leg in 0..LEGS {
+            let st = cfg.leg(g, leg)?;
+            let (e_phi, e_x) = passive_axes(leg, &st);
+            let p = cfg.leg_map_of(g, leg, &st);
+            let mi = self.leg_mass_matrix_of(&st);
+            m += p.tr_mul(&(mi * p));
+            if theta_dot.is_some() {
+                let q_dot = p * w;
+                let phi_dot = q_dot[0] + q_dot[1];
+                // Passive accelerations at θ̈ = 0 from ü_i = ẍ⁰ − ∂²O_i2/∂θ² θ̇_i² = a_2 n̈:
+                // a_2 cos θ_i3 φ̈ = ü·e_φ + 2 a_2 sin θ_i3 φ̇ θ̇_i3,
+                // a_2 cos θ_i3 θ̈_i3 = ü·e_x + a_2 sin θ_i3 θ̇_i3².
+                let u_ddot = x_ddot0 - elbow_curvature[leg] * (w[leg] * w[leg]);
+                let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
+                let k = T::one() / (a2 * c3);
+                let phi_ddot = (u_ddot.dot(&e_phi) + two * a2 * s3 * phi_dot * q_dot[2]) * k;
+                let theta3_ddot = (u_ddot.dot(&e_x) + a2 * s3 * q_dot[2] * q_dot[2]) * k;
+                // θ̈_i1 = 0, so θ̈_i2 = φ̈.
+                let q_ddot = Vector3::new(T::zero(), phi_ddot, theta3_ddot);
+                let ci = self.leg_velocity_terms_of(&st, &q_dot);
+                c += p.tr_mul(&(mi * q_ddot + ci));
+            }
+        }
+        let m = (m + m.transpose()) * real::<T>(0.5);
+        if m.iter().chain(c.iter()).all(|v| v.is_finite()) {
+            Ok((m, c))
+        } else {
+            Err(KinematicsError::Singular.into())
+        }
     }
 
     // ---- public 3×3 model (section 4.3) ----------------------------------------
 
     /// M(θ): 3×3 joint-space mass matrix, kg·m² (4.3.1), the torques of the
     /// inverse dynamics for unit joint accelerations with θ̇ = 0, g = 0, F = 0
-    /// (section 4.3), computed by projection (see the module documentation).
-    /// Includes `actuator_inertia_kgm2` on the diagonal. Control tick.
+    /// (section 4.3), computed by projection in closed form (see the module
+    /// documentation). Includes `actuator_inertia_kgm2` on the diagonal.
+    /// Control tick.
     pub fn mass_matrix(&self, theta: &Vector3<T>) -> Result<Matrix3<T>, DynamicsError> {
         let cfg = self.configuration(theta)?;
-        Ok(self.mass_with(&cfg, &cfg.leg_maps()?))
+        self.mass_matrix_at(&cfg)
+    }
+
+    /// M at a [`Configuration`], kg·m². Control tick.
+    pub fn mass_matrix_at(&self, cfg: &Configuration<T>) -> Result<Matrix3<T>, DynamicsError> {
+        Ok(self.mass_and_bias(cfg, None)?.0)
     }
 
     /// C(θ, θ̇): velocity-product torques, N·m (4.3.1): the inverse dynamics
@@ -525,8 +573,9 @@ impl<T: Real> DeltaModel<T> {
         theta: &Vector3<T>,
         theta_dot: &Vector3<T>,
     ) -> Result<Vector3<T>, DynamicsError> {
+        check_finite(theta_dot)?;
         let cfg = self.configuration(theta)?;
-        self.bias_with(&cfg, &cfg.leg_maps()?, theta_dot)
+        Ok(self.mass_and_bias(&cfg, Some(theta_dot))?.1)
     }
 
     /// G(θ): gravity torques, N·m (4.3.1): the torques that hold the
@@ -534,9 +583,8 @@ impl<T: Real> DeltaModel<T> {
     /// platform position is already known use [`DeltaModel::gravity_torques_at`].
     /// Control tick.
     pub fn gravity_torques(&self, theta: &Vector3<T>) -> Result<Vector3<T>, DynamicsError> {
-        check_finite(theta)?;
-        let x = forward_kinematics(&self.geometry, theta)?;
-        self.gravity_torques_at(&x, theta)
+        let cfg = self.configuration(theta)?;
+        self.gravity_at(&cfg)
     }
 
     /// G at a known platform position `x`, m (consistent with `theta`, e.g.
@@ -552,27 +600,23 @@ impl<T: Real> DeltaModel<T> {
         self.gravity_at(&Configuration::at(&self.geometry, x, theta)?)
     }
 
-    /// G at a [`Configuration`], N·m: G = Jᵀ (m_p g e_z + Σ_i J_i⁻ᵀ G_i),
-    /// i.e. the leg gravity terms (4.1.14) carried to the platform as
-    /// equivalent forces and mapped back through Jᵀ (equal to Σ Φ_iᵀ G_i +
-    /// m_p g Jᵀ e_z of section 4.3, without forming Φ_i). Control tick
-    /// (three 3×3 solves).
+    /// G at a [`Configuration`], N·m, in closed form. Each rod's height
+    /// follows from the platform's: the rod direction's Z component is
+    /// cos φ_i cos θ_i3 = (Z − a_1 cos θ_i1)/a_2, so the potential energy
+    /// U = Σ U_i + m_p g Z is
+    /// Σ_i (k_1 − k_r a_1/a_2) cos θ_i1 + (3 k_r/a_2 + m_p g) Z, with
+    /// k_1 = g (m_1 d_1 + m_r a_1) and k_r = g m_r d, and
+    /// G = ∂U/∂θ = −(k_1 − k_r a_1/a_2) sin θ + (3 k_r/a_2 + m_p g) Jᵀ e_z.
+    /// The same as Σ Φ_iᵀ G_i + m_p g Jᵀ e_z of section 4.3 (tests), without
+    /// any leg quantity. Control tick (a dozen multiplications).
     pub fn gravity_at(&self, cfg: &Configuration<T>) -> Result<Vector3<T>, DynamicsError> {
-        let mut f = Vector3::new(
-            T::zero(),
-            T::zero(),
-            self.inertia.platform_mass_kg * self.gravity_m_per_s2,
+        let (joint, platform) = self.gravity_constants();
+        let j = &cfg.jacobian;
+        let tau = Vector3::new(
+            platform * j[(2, 0)] - joint * cfg.sin_theta[0],
+            platform * j[(2, 1)] - joint * cfg.sin_theta[1],
+            platform * j[(2, 2)] - joint * cfg.sin_theta[2],
         );
-        for leg in &cfg.legs {
-            let fl = leg
-                .jacobian
-                .transpose()
-                .lu()
-                .solve(&self.leg_gravity(&leg.q_rad))
-                .ok_or(KinematicsError::Singular)?;
-            f += fl;
-        }
-        let tau = cfg.jacobian.transpose() * f;
         if tau.iter().all(|v| v.is_finite()) {
             Ok(tau)
         } else {
@@ -580,12 +624,21 @@ impl<T: Real> DeltaModel<T> {
         }
     }
 
+    /// (k_1 − k_r a_1/a_2, 3 k_r/a_2 + m_p g) of [`DeltaModel::gravity_at`].
+    fn gravity_constants(&self) -> (T, T) {
+        let (k1, kr) = self.leg_gravity_constants();
+        let g = &self.geometry;
+        let per_height = kr / g.rod_m;
+        (
+            k1 - per_height * g.lower_arm_m,
+            real::<T>(3.0) * per_height + self.inertia.platform_mass_kg * self.gravity_m_per_s2,
+        )
+    }
+
     /// Jᵀ(θ): maps a force on the platform, N, to joint torques, N·m, so that
     /// τ_ext = Jᵀ F (4.3.1), with J of (3.6.8). Control tick.
     pub fn external_force_map(&self, theta: &Vector3<T>) -> Result<Matrix3<T>, DynamicsError> {
-        check_finite(theta)?;
-        let x = forward_kinematics(&self.geometry, theta)?;
-        Ok(jacobian(&self.geometry, &x, theta)?.transpose())
+        Ok(self.configuration(theta)?.jacobian.transpose())
     }
 
     /// M, C, G and Jᵀ of (4.3.1) at one state in a single pass (one forward
@@ -599,18 +652,26 @@ impl<T: Real> DeltaModel<T> {
         self.equation_terms_at(&cfg, theta_dot)
     }
 
-    /// M, C, G and Jᵀ of (4.3.1) at a [`Configuration`] (the leg maps Φ_i
-    /// once). Control tick.
+    /// M, C, G and Jᵀ of (4.3.1) at a [`Configuration`], in closed form:
+    /// the leg maps Φ_i from the rod directions
+    /// ([`Configuration::leg_map`]), M = Σ Φ_iᵀ M_i Φ_i + m_p JᵀJ,
+    /// C = Σ Φ_iᵀ (M_i q̈_i⁰ + C_i) + m_p Jᵀ ẍ⁰ with the platform and leg
+    /// accelerations at θ̈ = 0 (ẍ⁰ = U⁻¹ r from the twice-differentiated
+    /// closure, q̈_i⁰ projected from the rod's acceleration), G of
+    /// [`DeltaModel::gravity_at`]. No 3×3 solve, no trigonometry beyond the
+    /// configuration's; three square roots (the rods' cos θ_i3). Control
+    /// tick.
     pub fn equation_terms_at(
         &self,
         cfg: &Configuration<T>,
         theta_dot: &Vector3<T>,
     ) -> Result<EquationTerms<T>, DynamicsError> {
-        let phi = cfg.leg_maps()?;
+        check_finite(theta_dot)?;
+        let (mass, bias_nm) = self.mass_and_bias(cfg, Some(theta_dot))?;
         Ok(EquationTerms {
-            mass: self.mass_with(cfg, &phi),
-            bias_nm: self.bias_with(cfg, &phi, theta_dot)?,
-            gravity_nm: self.gravity_with(cfg, &phi),
+            mass,
+            bias_nm,
+            gravity_nm: self.gravity_at(cfg)?,
             force_map: cfg.jacobian.transpose(),
         })
     }
@@ -644,20 +705,25 @@ impl<T: Real> DeltaModel<T> {
         tau_nm: &Vector3<T>,
         f_ext_n: &Vector3<T>,
     ) -> Result<Vector3<T>, DynamicsError> {
+        let cfg = self.configuration(theta)?;
+        self.forward_dynamics_at(&cfg, theta_dot, tau_nm, f_ext_n)
+    }
+
+    /// [`DeltaModel::forward_dynamics`] at a [`Configuration`]: M, C, G in
+    /// closed form and a closed-form LDLᵀ solve. Control tick and plant
+    /// simulation.
+    pub fn forward_dynamics_at(
+        &self,
+        cfg: &Configuration<T>,
+        theta_dot: &Vector3<T>,
+        tau_nm: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+    ) -> Result<Vector3<T>, DynamicsError> {
         check_finite(tau_nm)?;
         check_finite(f_ext_n)?;
-        let t = self.equation_terms(theta, theta_dot)?;
+        let t = self.equation_terms_at(cfg, theta_dot)?;
         let rhs = tau_nm + t.force_map * f_ext_n - t.bias_nm - t.gravity_nm;
-        let acc = t
-            .mass
-            .cholesky()
-            .ok_or(DynamicsError::SingularMassMatrix)?
-            .solve(&rhs);
-        if acc.iter().all(|v| v.is_finite()) {
-            Ok(acc)
-        } else {
-            Err(DynamicsError::SingularMassMatrix)
-        }
+        solve_spd(&t.mass, &rhs).ok_or(DynamicsError::SingularMassMatrix)
     }
 
     // ---- inverse dynamics (section 4.2) ----------------------------------------
@@ -762,13 +828,27 @@ impl<T: Real> DeltaModel<T> {
     pub fn energy(&self, theta: &Vector3<T>, theta_dot: &Vector3<T>) -> Result<(T, T), DynamicsError> {
         check_finite(theta_dot)?;
         let cfg = self.configuration(theta)?;
-        let m = self.mass_with(&cfg, &cfg.leg_maps()?);
+        let m = self.mass_matrix_at(&cfg)?;
         let kinetic = theta_dot.dot(&(m * theta_dot)) * real::<T>(0.5);
         let mut potential = self.inertia.platform_mass_kg * self.gravity_m_per_s2 * cfg.x_m.z;
-        for leg in &cfg.legs {
-            potential += self.leg_potential(&leg.q_rad);
+        for leg in cfg.legs(&self.geometry)? {
+            potential += self.leg_potential(&leg);
         }
         Ok((kinetic, potential))
+    }
+}
+
+/// The sines and cosines of leg coordinates `q_leg` (for the q-based API).
+fn leg_state<T: Real>(q_leg: &Vector3<T>) -> LegState<T> {
+    let (s1, c1) = sin_cos(q_leg[0]);
+    let (s2, c2) = sin_cos(q_leg[1]);
+    let (s3, c3) = sin_cos(q_leg[2]);
+    let (sp, cp) = sin_cos(q_leg[0] + q_leg[1]);
+    LegState {
+        sin_q: Vector3::new(s1, s2, s3),
+        cos_q: Vector3::new(c1, c2, c3),
+        sin_phi: sp,
+        cos_phi: cp,
     }
 }
 

@@ -11,8 +11,13 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::KinematicsError;
 use crate::geometry::{from_leg_frame, Geometry, LEGS};
-use crate::kinematics::{elbow_derivative, elbow_second_derivative, sphere_centre};
+use crate::kinematics::{
+    elbow_derivative_sc, elbow_second_derivative_sc, sines_and_cosines, sphere_centre, sphere_centre_sc,
+    sphere_centres,
+};
+use crate::mat3::inverse_of_rows;
 use crate::real;
+use crate::trig::sin_cos;
 
 /// J_x (3.6.3), (3.6.14)-(3.6.23): row i is ∂R_i/∂x = 2 (x − c_i)ᵀ, m.
 pub fn jacobian_x<T: Real>(g: &Geometry<T>, x: &Vector3<T>, theta: &Vector3<T>) -> Matrix3<T> {
@@ -28,16 +33,11 @@ pub fn jacobian_x<T: Real>(g: &Geometry<T>, x: &Vector3<T>, theta: &Vector3<T>) 
 pub fn jacobian_q<T: Real>(g: &Geometry<T>, x: &Vector3<T>, theta: &Vector3<T>) -> Matrix3<T> {
     let mut jq = Matrix3::zeros();
     for leg in 0..LEGS {
-        let u = x - sphere_centre(g, leg, theta[leg]);
-        jq[(leg, leg)] = -real::<T>(2.0) * u.dot(&elbow_derivative(g, leg, theta[leg]));
+        let (s, c) = sin_cos(theta[leg]);
+        let u = x - sphere_centre_sc(g, leg, s, c);
+        jq[(leg, leg)] = -real::<T>(2.0) * u.dot(&elbow_derivative_sc(g, leg, s, c));
     }
     jq
-}
-
-fn det_tolerance<T: Real>(m: &Matrix3<T>) -> T {
-    // Relative to the product of row norms (Hadamard's bound on |det|).
-    let bound = m.row(0).norm() * m.row(1).norm() * m.row(2).norm();
-    bound * real::<T>(1e-9)
 }
 
 /// The Jacobian J = −J_x⁻¹ J_q (3.6.8), m/rad, so that ẋ = J q̇ (3.6.9).
@@ -63,13 +63,39 @@ pub fn jacobian<T: Real>(
     x: &Vector3<T>,
     theta: &Vector3<T>,
 ) -> Result<Matrix3<T>, KinematicsError> {
-    let jx = jacobian_x(g, x, theta);
-    let jq = jacobian_q(g, x, theta);
-    if !(jx.determinant().abs() > det_tolerance(&jx)) {
-        return Err(KinematicsError::Singular);
+    let (s, c) = sines_and_cosines(theta);
+    let rods = rod_vectors(x, &sphere_centres(g, &s, &c));
+    Ok(jacobian_of_rods(g, &rods, &s, &c)?.0)
+}
+
+/// The rod vectors u_i = P_i − O_i2 = x − c_i, m, from the platform position
+/// and the sphere centres ([`crate::kinematics::sphere_centres`]).
+pub fn rod_vectors<T: Real>(x: &Vector3<T>, centres: &[Vector3<T>; LEGS]) -> [Vector3<T>; LEGS] {
+    [x - centres[0], x - centres[1], x - centres[2]]
+}
+
+/// J (3.6.8) and U⁻¹ from the rod vectors u_i and the sines and cosines of
+/// the actuated angles. With J_x = 2U (rows u_iᵀ) and J_q = −2 diag(u_i·∂O_i2/∂θ_i1),
+/// J = U⁻¹ diag(u_i·∂O_i2/∂θ_i1); U⁻¹ in closed form (adjugate), which also
+/// gives the acceleration kinematics ([`crate::configuration::Configuration`]).
+/// `Singular` when |det U| ≤ 10⁻⁹ |u_1||u_2||u_3| (det J_x = 8 det U).
+/// Control tick.
+pub fn jacobian_of_rods<T: Real>(
+    g: &Geometry<T>,
+    rods: &[Vector3<T>; LEGS],
+    sin_theta: &Vector3<T>,
+    cos_theta: &Vector3<T>,
+) -> Result<(Matrix3<T>, Matrix3<T>), KinematicsError> {
+    let inv = inverse_of_rows(rods, real(1e-9)).ok_or(KinematicsError::Singular)?;
+    let mut j = inv;
+    for leg in 0..LEGS {
+        let d = elbow_derivative_sc(g, leg, sin_theta[leg], cos_theta[leg]);
+        let k = rods[leg].dot(&d);
+        for row in 0..3 {
+            j[(row, leg)] *= k;
+        }
     }
-    let inv = jx.try_inverse().ok_or(KinematicsError::Singular)?;
-    Ok(-(inv * jq))
+    Ok((j, inv))
 }
 
 /// True when (x, θ) is in the device's working assembly mode, det J_x > 0
@@ -262,9 +288,10 @@ pub fn jacobian_rates<T: Real>(
     let mut jx_dot = Matrix3::zeros();
     let mut jq_dot = Matrix3::zeros();
     for leg in 0..LEGS {
-        let u = x - sphere_centre(g, leg, theta[leg]);
-        let d1 = elbow_derivative(g, leg, theta[leg]);
-        let d2 = elbow_second_derivative(g, leg, theta[leg]);
+        let (s, c) = sin_cos(theta[leg]);
+        let u = x - sphere_centre_sc(g, leg, s, c);
+        let d1 = elbow_derivative_sc(g, leg, s, c);
+        let d2 = elbow_second_derivative_sc(g, leg, s, c);
         let u_dot = x_dot - d1 * theta_dot[leg];
         jx_dot.set_row(leg, &(u_dot.transpose() * two));
         jq_dot[(leg, leg)] = -two * (u_dot.dot(&d1) + u.dot(&d2) * theta_dot[leg]);
@@ -318,9 +345,9 @@ pub fn leg_jacobian<T: Real>(
 ) -> (Matrix3<T>, Vector3<T>) {
     let a1 = g.lower_arm_m;
     let a2 = g.rod_m;
-    let (s1, c1) = q_leg[0].sin_cos();
-    let (s2, c2) = q_leg[1].sin_cos();
-    let (s3, c3) = q_leg[2].sin_cos();
+    let (s1, c1) = sin_cos(q_leg[0]);
+    let (s2, c2) = sin_cos(q_leg[1]);
+    let (s3, c3) = sin_cos(q_leg[2]);
     let z = T::zero();
     // In the leg frame: O_i5 = (0, −r_B, 0) + R_x(θ1) w, w = (0, 0, a1) + v(θ2, θ3).
     let v = Vector3::new(s3, -s2 * c3, c2 * c3) * a2;

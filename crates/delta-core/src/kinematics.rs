@@ -13,7 +13,9 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::KinematicsError;
 use crate::geometry::{from_leg_frame, to_leg_frame, Geometry, LEGS};
+use crate::mat3::inverse_of_rows;
 use crate::real;
+use crate::trig::sin_cos;
 
 /// Passive rod angles (θ_i2, θ_i3) of one leg, rad (3.4.36)-(3.4.38).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,31 +42,44 @@ fn leg_number(leg: usize) -> u8 {
 /// Elbow O_i2 of leg `leg` (0-based) in the base frame, m (3.4.8): the end of
 /// the lower link of length a_1 at actuated angle `theta_rad`.
 pub fn elbow<T: Real>(g: &Geometry<T>, leg: usize, theta_rad: T) -> Vector3<T> {
+    let (s, c) = sin_cos(theta_rad);
+    elbow_sc(g, leg, s, c)
+}
+
+/// [`elbow`] from sin θ and cos θ (computed once per tick).
+pub fn elbow_sc<T: Real>(g: &Geometry<T>, leg: usize, sin_theta: T, cos_theta: T) -> Vector3<T> {
     let a1 = g.lower_arm_m;
-    let local = Vector3::new(
-        T::zero(),
-        -g.base_inradius_m() - a1 * theta_rad.sin(),
-        a1 * theta_rad.cos(),
-    );
+    let local = Vector3::new(T::zero(), -g.base_inradius_m() - a1 * sin_theta, a1 * cos_theta);
     from_leg_frame(leg, &local)
 }
 
 /// ∂O_i2/∂θ_i1 in the base frame, m/rad.
 pub fn elbow_derivative<T: Real>(g: &Geometry<T>, leg: usize, theta_rad: T) -> Vector3<T> {
+    let (s, c) = sin_cos(theta_rad);
+    elbow_derivative_sc(g, leg, s, c)
+}
+
+/// [`elbow_derivative`] from sin θ and cos θ.
+pub fn elbow_derivative_sc<T: Real>(g: &Geometry<T>, leg: usize, sin_theta: T, cos_theta: T) -> Vector3<T> {
     let a1 = g.lower_arm_m;
-    from_leg_frame(
-        leg,
-        &Vector3::new(T::zero(), -a1 * theta_rad.cos(), -a1 * theta_rad.sin()),
-    )
+    from_leg_frame(leg, &Vector3::new(T::zero(), -a1 * cos_theta, -a1 * sin_theta))
 }
 
 /// ∂²O_i2/∂θ_i1² in the base frame, m/rad².
 pub fn elbow_second_derivative<T: Real>(g: &Geometry<T>, leg: usize, theta_rad: T) -> Vector3<T> {
+    let (s, c) = sin_cos(theta_rad);
+    elbow_second_derivative_sc(g, leg, s, c)
+}
+
+/// [`elbow_second_derivative`] from sin θ and cos θ.
+pub fn elbow_second_derivative_sc<T: Real>(
+    g: &Geometry<T>,
+    leg: usize,
+    sin_theta: T,
+    cos_theta: T,
+) -> Vector3<T> {
     let a1 = g.lower_arm_m;
-    from_leg_frame(
-        leg,
-        &Vector3::new(T::zero(), a1 * theta_rad.sin(), -a1 * theta_rad.cos()),
-    )
+    from_leg_frame(leg, &Vector3::new(T::zero(), a1 * sin_theta, -a1 * cos_theta))
 }
 
 /// Offset from the platform centre to P_i, the midpoint of the platform side
@@ -77,7 +92,42 @@ pub fn platform_offset<T: Real>(g: &Geometry<T>, leg: usize) -> Vector3<T> {
 /// for leg `leg` at angle `theta_rad`: c_i = O_i2 − (P_i − x), m. The FK of
 /// (3.5.1)-(3.5.3) intersects these three spheres.
 pub fn sphere_centre<T: Real>(g: &Geometry<T>, leg: usize, theta_rad: T) -> Vector3<T> {
-    elbow(g, leg, theta_rad) - platform_offset(g, leg)
+    let (s, c) = sin_cos(theta_rad);
+    sphere_centre_sc(g, leg, s, c)
+}
+
+/// [`sphere_centre`] from sin θ and cos θ: in the leg frame
+/// (0, −(r_B − r_P) − a_1 sin θ, a_1 cos θ), m.
+pub fn sphere_centre_sc<T: Real>(g: &Geometry<T>, leg: usize, sin_theta: T, cos_theta: T) -> Vector3<T> {
+    let a1 = g.lower_arm_m;
+    let local = Vector3::new(
+        T::zero(),
+        -g.inradius_difference_m() - a1 * sin_theta,
+        a1 * cos_theta,
+    );
+    from_leg_frame(leg, &local)
+}
+
+/// The three sphere centres c_i (see [`sphere_centre`]) from the sines and
+/// cosines of the actuated angles, m. Control tick.
+pub fn sphere_centres<T: Real>(
+    g: &Geometry<T>,
+    sin_theta: &Vector3<T>,
+    cos_theta: &Vector3<T>,
+) -> [Vector3<T>; LEGS] {
+    [
+        sphere_centre_sc(g, 0, sin_theta[0], cos_theta[0]),
+        sphere_centre_sc(g, 1, sin_theta[1], cos_theta[1]),
+        sphere_centre_sc(g, 2, sin_theta[2], cos_theta[2]),
+    ]
+}
+
+/// (sin θ, cos θ) of the three actuated angles, each computed once.
+pub fn sines_and_cosines<T: Real>(theta: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+    let (s0, c0) = sin_cos(theta[0]);
+    let (s1, c1) = sin_cos(theta[1]);
+    let (s2, c2) = sin_cos(theta[2]);
+    (Vector3::new(s0, s1, s2), Vector3::new(c0, c1, c2))
 }
 
 /// Closure residual R_i = |P_i − O_i2|² − a_2² of (3.4.9)/(3.4.13), m². Zero
@@ -164,7 +214,7 @@ pub fn inverse_kinematics<T: Real>(g: &Geometry<T>, x: &Vector3<T>) -> Result<Ve
 /// R_O^{i2} = R_z(α_i) R_x(θ_i1) (3.4.2)-(3.4.3), (3.4.33).
 pub fn elbow_rotation<T: Real>(leg: usize, theta_rad: T) -> Matrix3<T> {
     let (ca, sa) = crate::geometry::leg_rotation::<T>(leg);
-    let (s, c) = theta_rad.sin_cos();
+    let (s, c) = sin_cos(theta_rad);
     let rz = Matrix3::new(
         ca,
         -sa,
@@ -184,7 +234,9 @@ pub fn elbow_rotation<T: Real>(leg: usize, theta_rad: T) -> Matrix3<T> {
 /// `x`, m, and actuated angles `theta`, rad (3.4.28)-(3.4.38): the rod vector
 /// u = R_{i2}^O (P_i − O_i2) = a_2 (sin θ_i3, −sin θ_i2 cos θ_i3, cos θ_i2 cos θ_i3)
 /// gives θ_i3 = atan2(A, √(B² + C²)) ∈ [−π/2, π/2] and θ_i2 = atan2(−B, C).
-/// Control tick (needed by the leg dynamics).
+/// Offline; the tick works with their sines and cosines, which follow from
+/// the rod vectors without any arctangent
+/// ([`crate::configuration::Configuration::leg`]).
 pub fn passive_angles<T: Real>(
     g: &Geometry<T>,
     x: &Vector3<T>,
@@ -212,8 +264,8 @@ pub fn passive_angles<T: Real>(
 /// coordinates (θ_i1, θ_i2, θ_i3) (3.4.30), (3.5.28)-(3.5.30). It coincides with
 /// P_i when the leg is closed.
 pub fn rod_midpoint<T: Real>(g: &Geometry<T>, leg: usize, q_leg: &Vector3<T>) -> Vector3<T> {
-    let (s2, c2) = q_leg[1].sin_cos();
-    let (s3, c3) = q_leg[2].sin_cos();
+    let (s2, c2) = sin_cos(q_leg[1]);
+    let (s3, c3) = sin_cos(q_leg[2]);
     let v = Vector3::new(s3, -s2 * c3, c2 * c3) * g.rod_m;
     elbow(g, leg, q_leg[0]) + elbow_rotation(leg, q_leg[0]) * v
 }
@@ -240,11 +292,58 @@ pub fn forward_kinematics_roots<T: Real>(
     theta: &Vector3<T>,
 ) -> Result<[Vector3<T>; 2], KinematicsError> {
     check_finite(theta)?;
-    let c = [
-        sphere_centre(g, 0, theta[0]),
-        sphere_centre(g, 1, theta[1]),
-        sphere_centre(g, 2, theta[2]),
-    ];
+    let (s, c) = sines_and_cosines(theta);
+    let centres = sphere_centres(g, &s, &c);
+    let [r1, r2] = closed_form_roots(g, &centres)?;
+    let (r1, r2) = (refine_fk(g, &centres, r1), refine_fk(g, &centres, r2));
+    let roots = order_roots(&centres, r1, r2);
+    if roots.iter().all(|r| r.iter().all(|v| v.is_finite())) {
+        Ok(roots)
+    } else {
+        Err(KinematicsError::Singular)
+    }
+}
+
+/// The forward kinematics of the control tick from the sphere centres
+/// ([`sphere_centres`], from the tick's sines and cosines): the root
+/// nearest `previous` (the last estimate, for continuity), or the physical
+/// root without one, refined by two Newton steps; the other root is not
+/// refined. Same roots as [`forward_kinematics_roots`]. Control tick.
+pub fn forward_kinematics_of_centres<T: Real>(
+    g: &Geometry<T>,
+    centres: &[Vector3<T>; LEGS],
+    previous: Option<&Vector3<T>>,
+) -> Result<Vector3<T>, KinematicsError> {
+    let [a, b] = closed_form_roots(g, centres)?;
+    let [a, b] = order_roots(centres, a, b);
+    let x0 = match previous {
+        Some(p) if (b - p).norm_squared() < (a - p).norm_squared() => b,
+        _ => a,
+    };
+    let x = refine_fk(g, centres, x0);
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(KinematicsError::Singular)
+    }
+}
+
+/// [physical, mirror]: the physical root is on the side of the centres'
+/// plane along n = (c_2 − c_1) × (c_3 − c_1), where det J_x = 8 (x − c_1)·n > 0.
+fn order_roots<T: Real>(c: &[Vector3<T>; LEGS], r1: Vector3<T>, r2: Vector3<T>) -> [Vector3<T>; 2] {
+    let n = (c[1] - c[0]).cross(&(c[2] - c[0]));
+    if (r1 - c[0]).dot(&n) >= (r2 - c[0]).dot(&n) {
+        [r1, r2]
+    } else {
+        [r2, r1]
+    }
+}
+
+/// The two unrefined roots of (3.5.16)-(3.5.24) for the sphere centres `c`.
+fn closed_form_roots<T: Real>(
+    g: &Geometry<T>,
+    c: &[Vector3<T>; LEGS],
+) -> Result<[Vector3<T>; 2], KinematicsError> {
     let two = real::<T>(2.0);
     let a2sq = g.rod_m * g.rod_m;
     // K_i = (−2c_x, −2c_y, −2c_z, |c|² − a2²)  (3.5.4)-(3.5.15)
@@ -268,10 +367,11 @@ pub fn forward_kinematics_roots<T: Real>(
         return Err(KinematicsError::Singular);
     }
     // Cramer's rule: (3.5.20)-(3.5.23)
-    let c11 = (-m13 * m22 + m23 * m12) / det;
-    let c12 = (-m14 * m22 + m24 * m12) / det;
-    let c21 = (-m23 * m11 + m13 * m21) / det;
-    let c22 = (-m24 * m11 + m14 * m21) / det;
+    let inv_det = T::one() / det;
+    let c11 = (-m13 * m22 + m23 * m12) * inv_det;
+    let c12 = (-m14 * m22 + m24 * m12) * inv_det;
+    let c21 = (-m23 * m11 + m13 * m21) * inv_det;
+    let c22 = (-m24 * m11 + m14 * m21) * inv_det;
     // (3.5.24), with the erratum 2·C22² → C22²
     let qa = c11 * c11 + c21 * c21 + T::one();
     let qb = two * c12 * c11 + two * c22 * c21 + k11 * c11 + k12 * c21 + k13;
@@ -290,41 +390,28 @@ pub fn forward_kinematics_roots<T: Real>(
     let z1 = q / qa;
     let z2 = if q != T::zero() { qc / q } else { z1 };
     let sol = |z: T| Vector3::new(c11 * z + c12, c21 * z + c22, z);
-    let (r1, r2) = (refine_fk(g, &c, sol(z1)), refine_fk(g, &c, sol(z2)));
-    // Working assembly mode: the side of the centres' plane along
-    // n = (c2 − c1) × (c3 − c1), where det J_x = 8 (x − c1)·n > 0.
-    let n = (c[1] - c[0]).cross(&(c[2] - c[0]));
-    let roots = if (r1 - c[0]).dot(&n) >= (r2 - c[0]).dot(&n) {
-        [r1, r2]
-    } else {
-        [r2, r1]
-    };
-    if roots.iter().all(|r| r.iter().all(|v| v.is_finite())) {
-        Ok(roots)
-    } else {
-        Err(KinematicsError::Singular)
-    }
+    Ok([sol(z1), sol(z2)])
 }
 
 /// Two Newton steps on the sphere equations |x − c_i|² = a_2², in the
 /// cancellation-free form (x − c_i first), to polish the closed form (whose
-/// expanded K_i4 loses digits in f32). Falls back to the input when the
-/// step matrix is singular (at the mirror plane both roots coincide).
-fn refine_fk<T: Real>(g: &Geometry<T>, c: &[Vector3<T>; 3], x0: Vector3<T>) -> Vector3<T> {
+/// expanded K_i4 loses digits in f32): x ← x − U⁻¹ r / 2 with the rows
+/// u_i = x − c_i of U, inverted in closed form. Falls back to the input
+/// when U is singular (at the mirror plane both roots coincide).
+fn refine_fk<T: Real>(g: &Geometry<T>, c: &[Vector3<T>; LEGS], x0: Vector3<T>) -> Vector3<T> {
     let a2sq = g.rod_m * g.rod_m;
-    let two = real::<T>(2.0);
+    let half = real::<T>(0.5);
     let mut x = x0;
     for _ in 0..2 {
-        let mut jx = Matrix3::zeros();
-        let mut r = Vector3::zeros();
-        for i in 0..LEGS {
-            let u = x - c[i];
-            r[i] = u.norm_squared() - a2sq;
-            jx.set_row(i, &(u.transpose() * two));
-        }
-        match jx.lu().solve(&r) {
-            Some(dx) if dx.iter().all(|v| v.is_finite()) => x -= dx,
-            _ => break,
+        let u = [x - c[0], x - c[1], x - c[2]];
+        let r = Vector3::new(
+            u[0].norm_squared() - a2sq,
+            u[1].norm_squared() - a2sq,
+            u[2].norm_squared() - a2sq,
+        );
+        match inverse_of_rows(&u, real(1e-12)) {
+            Some(inv) => x -= inv * r * half,
+            None => break,
         }
     }
     x

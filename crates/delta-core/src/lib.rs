@@ -24,9 +24,11 @@ pub mod filters;
 pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
+pub mod mat3;
 pub mod motor;
 pub mod plant;
 pub mod sensor;
+pub mod trig;
 pub mod validate;
 
 pub use configuration::Configuration;
@@ -37,11 +39,12 @@ pub use nalgebra;
 
 /// The scalar of every generic function of this crate: `f32` in the
 /// firmware (the Cortex-M4F's FPU is single precision), `f64` on the host.
-/// A shorthand for [`nalgebra::RealField`]` + Copy`, implemented for every
-/// such type.
-pub trait Real: nalgebra::RealField + Copy {}
+/// A shorthand for [`nalgebra::RealField`]` + Copy + `[`trig::Trig`] (a
+/// sine and cosine in the scalar's own precision), implemented for every
+/// such type (`f32` and `f64`).
+pub trait Real: nalgebra::RealField + Copy + trig::Trig {}
 
-impl<T: nalgebra::RealField + Copy> Real for T {}
+impl<T: nalgebra::RealField + Copy + trig::Trig> Real for T {}
 
 /// Converts an `f64` literal to the scalar type `T` (exact for `f64`,
 /// rounded to nearest for `f32`).

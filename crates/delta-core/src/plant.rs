@@ -23,9 +23,8 @@
 use crate::Real;
 use nalgebra::{SMatrix, SVector, Vector3};
 
+use crate::configuration::Configuration;
 use crate::dynamics::{DeltaModel, DynamicsError};
-use crate::jacobian::jacobian;
-use crate::kinematics::forward_kinematics;
 use crate::motor::MotorParams;
 use crate::real;
 use crate::sensor::SensorParams;
@@ -94,21 +93,35 @@ pub struct Evaluation<T> {
 
 impl<T: Real> Plant<T> {
     /// Right-hand side of (6.3.4)-(6.3.5): ṡ = f(s, U, F_ext). Plant
-    /// simulation (allocation-free; one FK, one Jacobian, one forward dynamics).
+    /// simulation (allocation-free; one [`Configuration`]: each sine once,
+    /// one FK, the Jacobian, the closed-form M, C, G and solve).
     pub fn evaluate(
         &self,
         s: &State<T>,
         u_v: &Vector3<T>,
         f_ext_n: &Vector3<T>,
     ) -> Result<Evaluation<T>, DynamicsError> {
+        self.evaluate_with(s, u_v, f_ext_n, &Vector3::zeros())
+    }
+
+    /// [`Plant::evaluate`] with an extra joint torque `tau_extra_nm`, N·m
+    /// (e.g. the joint stops of a simulator), beside the motors' in (6.3.4).
+    pub fn evaluate_with(
+        &self,
+        s: &State<T>,
+        u_v: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+        tau_extra_nm: &Vector3<T>,
+    ) -> Result<Evaluation<T>, DynamicsError> {
         let [theta, theta_dot, qs, qs_dot] = split(s);
-        let g = &self.model.geometry;
-        let x = forward_kinematics(g, &theta)?;
-        let j = jacobian(g, &x, &theta)?;
-        let x_dot = j * theta_dot;
+        let cfg = Configuration::of(&self.model.geometry, &theta)?;
+        let x = cfg.x_m;
+        let x_dot = cfg.platform_velocity(&theta_dot);
         let f_s = self.sensor.spring_force_n(&qs, &qs_dot, &x, &x_dot);
         let tau = self.motor.link_torques_nm(u_v, &theta_dot);
-        let theta_ddot = self.model.forward_dynamics(&theta, &theta_dot, &tau, &(-f_s))?;
+        let theta_ddot = self
+            .model
+            .forward_dynamics_at(&cfg, &theta_dot, &(tau + tau_extra_nm), &(-f_s))?;
         let qs_ddot = self.sensor.acceleration_m_per_s2(&f_s, f_ext_n);
         Ok(Evaluation {
             state_dot: join([&theta_dot, &theta_ddot, &qs_dot, &qs_ddot]),
