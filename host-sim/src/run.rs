@@ -300,18 +300,30 @@ pub fn write_outputs(dir: &Path, result: &RunResult, link_name: &str, supply_v: 
 
 /// A device on a link carries its own configuration (the defaults): the host
 /// cannot hand it another model, motor, device spec, control parameters or
-/// rate.
+/// rate. The QEMU firmware takes its rate as a boot argument, so
+/// `--link qemu` accepts `--rate-hz` when the period is a whole number of
+/// µs (the device reports its rate in the handshake, which is checked).
 fn require_builtin(config: &DeviceConfig, link: &LinkSpec) -> Result<()> {
     let builtin = device_config(&Params::default(), 1000.0);
-    if config.model != builtin.model
-        || config.spec != builtin.spec
-        || config.control != builtin.control
-        || config.tick_rate_hz != builtin.tick_rate_hz
-    {
+    if config.model != builtin.model || config.spec != builtin.spec || config.control != builtin.control {
         return Err(HostError::input(format!(
             "--link {link} runs the device's built-in parameters: drop the --params \
-             [geometry]/[inertia]/[world]/[motor]/[device]/[control] overrides and --rate-hz"
+             [geometry]/[inertia]/[world]/[motor]/[device]/[control] overrides"
         )));
+    }
+    if config.tick_rate_hz != builtin.tick_rate_hz {
+        let rate = config.tick_rate_hz;
+        let whole_us = rate.fract() == 0.0 && 1_000_000 % (rate as u32) == 0;
+        if !matches!(link, LinkSpec::Qemu) {
+            return Err(HostError::input(format!(
+                "--link {link} runs at the device's built-in rate: drop --rate-hz"
+            )));
+        }
+        if !whole_us {
+            return Err(HostError::input(format!(
+                "--link qemu needs a rate whose period is a whole number of µs (e.g. 1000, 2000, 4000, 8000), got --rate-hz {rate}"
+            )));
+        }
     }
     Ok(())
 }
@@ -325,7 +337,10 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
     Ok(match link {
         LinkSpec::InProcess => Box::new(InProcess::new(config)?),
         LinkSpec::Qemu => Box::new(crate::link::qemu::QemuLink::start(
-            &crate::link::qemu::QemuOptions::default(),
+            &crate::link::qemu::QemuOptions {
+                rate_hz: Some(config.tick_rate_hz as u32),
+                ..crate::link::qemu::QemuOptions::default()
+            },
         )?),
         LinkSpec::Pty => {
             let wait = crate::link::pty::wait_timeout()?;

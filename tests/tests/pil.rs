@@ -155,7 +155,11 @@ fn injected_link_faults_are_recovered_and_counted() {
     };
     let plan_slot: Arc<Mutex<Option<Arc<Mutex<Plan>>>>> = Arc::default();
     let slot = Arc::clone(&plan_slot);
-    let mut qemu = QemuLink::start_wrapped(&QemuOptions { elf: None, client }, move |s: TcpStream| {
+    let options = QemuOptions {
+        client,
+        ..QemuOptions::default()
+    };
+    let mut qemu = QemuLink::start_wrapped(&options, move |s: TcpStream| {
         let (injector, plan) = FaultInjector::new(s);
         *slot.lock().unwrap() = Some(plan);
         injector

@@ -37,6 +37,7 @@ use delta_proto::{Actuation, Command, FaultCode, ParamId, Refusal, SensorFrame, 
 
 use crate::config::{Config, ConfigError, HomingMode};
 use crate::estimator::{Estimate, Estimator};
+use crate::stages::{NoClock, Stage, StageClock};
 
 /// Phase of the homing procedure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -623,6 +624,12 @@ impl App {
     /// sensor readings `frame`. Bounded time (closed-form kinematics, no
     /// loops beyond the three joints); never panics.
     pub fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Outputs {
+        self.tick_staged(now_us, frame, &mut NoClock)
+    }
+
+    /// [`App::tick`], reporting the end of each [`Stage`] to `clock`
+    /// (per-stage timing on a board).
+    pub fn tick_staged<C: StageClock>(&mut self, now_us: u64, frame: &SensorFrame, clock: &mut C) -> Outputs {
         if let Some(last) = self.last_now_us {
             let period = self.config.period_us();
             if now_us.saturating_sub(last).saturating_mul(2) > period.saturating_mul(3) {
@@ -635,6 +642,7 @@ impl App {
             self.heartbeat_pending = false;
         }
         let est = self.estimator.update(frame, self.homed);
+        clock.stage_done(Stage::Estimation);
         let m = est.measurement;
         let step = match self.mode {
             Mode::Boot => {
@@ -663,11 +671,12 @@ impl App {
                 Step::zero(&m)
             }
         };
+        clock.stage_done(Stage::Law);
         let limit = self.config.max_voltage_v;
         let voltage = if matches!(self.mode, Mode::Fault(_)) {
             Vector3::zeros()
         } else {
-            step.voltage_v.map(|v| v.clamp(-limit, limit))
+            step.voltage_v.map(|v| v.max(-limit).min(limit))
         };
         let spec = &self.config.spec;
         let actuation = Actuation {
@@ -691,6 +700,7 @@ impl App {
             overruns: self.overruns,
         };
         self.seq = self.seq.wrapping_add(1);
+        clock.stage_done(Stage::Output);
         Outputs { actuation, telemetry }
     }
 
@@ -797,7 +807,7 @@ impl App {
         if let Some(qd) = desired {
             let lim = hc.integral_limit_v;
             let i = h.integral_v + (qd - m.configuration.theta_rad) * (hc.integral_v_per_rad_s * dt);
-            h.integral_v = i.map(|v| v.clamp(-lim, lim));
+            h.integral_v = i.map(|v| v.max(-lim).min(lim));
         }
         let u = cmd.voltage_v + h.integral_v;
         self.mode = Mode::Homing(h);

@@ -28,6 +28,7 @@ pub mod device;
 pub mod estimator;
 pub mod hal;
 pub mod session;
+pub mod stages;
 
 pub use app::{App, CommandError, FaultKind, HomingPhase, Outputs, Pending, Planner, State, RAW_STEP_FACTOR};
 pub use config::{Config, ConfigError, HomingConfig, HomingMode};

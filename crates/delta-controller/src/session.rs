@@ -24,6 +24,7 @@ use delta_proto::{
 
 use crate::app::App;
 use crate::config::{Config, ConfigError};
+use crate::stages::{Stage, StageClock};
 use delta_proto::StateId;
 
 /// Firmware version reported in `HelloReply` (this crate's version).
@@ -59,6 +60,18 @@ pub trait Port {
     fn tick_started(&mut self) {}
     /// Called right after [`App::tick`] with the state after it.
     fn tick_done(&mut self, _state: StateId) {}
+    /// Called at the end of each [`Stage`] of the tick (per-stage timing).
+    fn stage_done(&mut self, _stage: Stage) {}
+}
+
+/// A [`Port`] as the tick's [`StageClock`].
+struct PortClock<'a, P: Port>(&'a mut P);
+
+impl<P: Port> StageClock for PortClock<'_, P> {
+    #[inline(always)]
+    fn stage_done(&mut self, stage: Stage) {
+        self.0.stage_done(stage);
+    }
 }
 
 /// Counters of a [`Session`].
@@ -227,7 +240,7 @@ impl Session {
     fn tick<P: Port>(&mut self, seq: u32, frame: &delta_proto::SensorFrame, port: &mut P) {
         let now_us = u64::from(seq).saturating_mul(self.period_us);
         port.tick_started();
-        let out = self.app.tick(now_us, frame);
+        let out = self.app.tick_staged(now_us, frame, &mut PortClock(port));
         port.tick_done(out.telemetry.state);
         self.stats.ticks = self.stats.ticks.saturating_add(1);
         self.last_seq = Some(seq);

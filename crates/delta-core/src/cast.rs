@@ -15,6 +15,30 @@ use nalgebra::Vector3;
 
 use crate::Real;
 
+/// Truncation to `i32` in the scalar's own precision: `x as i32` (toward
+/// zero, saturating at the i32 range, NaN → 0). For `f32` this avoids the
+/// detour through `f64` that `to_subset()` takes, a software conversion on
+/// the Cortex-M4F; the result is the same (every f32 is exact in f64).
+/// Control tick.
+pub trait TruncateI32: Copy {
+    /// `self as i32`.
+    fn truncate_i32(self) -> i32;
+}
+
+impl TruncateI32 for f32 {
+    #[inline]
+    fn truncate_i32(self) -> i32 {
+        self as i32
+    }
+}
+
+impl TruncateI32 for f64 {
+    #[inline]
+    fn truncate_i32(self) -> i32 {
+        self as i32
+    }
+}
+
 /// A value whose scalars convert to `U` (see the module documentation).
 pub trait Cast<U> {
     /// The same value with scalar `U`.

@@ -992,7 +992,7 @@ impl<T: Real> VirtualMass<T> {
         let (ec, es) = if d > T::zero() {
             let beta = d.sqrt();
             let decay = (-alpha * h).exp();
-            let (sn, cs) = (beta * h).sin_cos();
+            let (sn, cs) = crate::trig::sin_cos(beta * h);
             (decay * cs, decay * sn / beta)
         } else if d < T::zero() {
             let gamma = (-d).sqrt();

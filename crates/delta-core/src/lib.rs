@@ -40,11 +40,11 @@ pub use nalgebra;
 /// The scalar of every generic function of this crate: `f32` in the
 /// firmware (the Cortex-M4F's FPU is single precision), `f64` on the host.
 /// A shorthand for [`nalgebra::RealField`]` + Copy + `[`trig::Trig`] (a
-/// sine and cosine in the scalar's own precision), implemented for every
-/// such type (`f32` and `f64`).
-pub trait Real: nalgebra::RealField + Copy + trig::Trig {}
+/// sine and cosine in the scalar's own precision) `+ `[`cast::TruncateI32`],
+/// implemented for every such type (`f32` and `f64`).
+pub trait Real: nalgebra::RealField + Copy + trig::Trig + cast::TruncateI32 {}
 
-impl<T: nalgebra::RealField + Copy + trig::Trig> Real for T {}
+impl<T: nalgebra::RealField + Copy + trig::Trig + cast::TruncateI32> Real for T {}
 
 /// Converts an `f64` literal to the scalar type `T` (exact for `f64`,
 /// rounded to nearest for `f32`).

@@ -154,8 +154,8 @@ impl<T: Real> DeviceSpec<T> {
         } else {
             scaled - half
         };
-        // f64 holds every f32 exactly; `as` truncates, saturates, NaN → 0.
-        let r = rounded.to_subset().unwrap_or(0.0) as i32;
+        // `as` truncates, saturates, NaN → 0 (in T's precision: no f64 on the MCU).
+        let r = rounded.truncate_i32();
         // |r| ≤ full ≤ i16::MAX.
         r.clamp(-full, full) as i16
     }

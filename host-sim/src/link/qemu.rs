@@ -136,6 +136,20 @@ pub fn check_qemu() -> Result<(), LinkError> {
 /// semihosting on, deterministic instruction counting (`-icount shift=0`,
 /// so the SysTick tick cost is exact), stdio piped.
 pub fn qemu_command(elf: &Path, serial: &str) -> Process {
+    qemu_command_with_args(elf, serial, &[])
+}
+
+/// [`qemu_command`] with boot arguments for the firmware (its semihosting
+/// command line, e.g. `--rate-hz=8000`).
+pub fn qemu_command_with_args(elf: &Path, serial: &str, firmware_args: &[String]) -> Process {
+    let mut semihosting = String::from("enable=on,target=native");
+    if !firmware_args.is_empty() {
+        semihosting.push_str(",arg=delta-firmware-qemu");
+        for a in firmware_args {
+            semihosting.push_str(",arg=");
+            semihosting.push_str(a);
+        }
+    }
     let mut c = Process::new(QEMU);
     c.args([
         "-cpu",
@@ -146,12 +160,9 @@ pub fn qemu_command(elf: &Path, serial: &str) -> Process {
         "-monitor",
         "none",
     ])
-    .args([
-        "-semihosting-config",
-        "enable=on,target=native",
-        "-icount",
-        "shift=0",
-    ])
+    .arg("-semihosting-config")
+    .arg(semihosting)
+    .args(["-icount", "shift=0"])
     .args(["-serial", serial])
     .arg("-kernel")
     .arg(elf)
@@ -168,6 +179,10 @@ pub struct QemuOptions {
     pub elf: Option<PathBuf>,
     /// Timeouts and retries of the protocol.
     pub client: ClientOptions,
+    /// The control rate the firmware boots with (its `--rate-hz`
+    /// argument), Hz; `None`: its default, 1000. Checked against the rate
+    /// the device reports in the handshake.
+    pub rate_hz: Option<u32>,
 }
 
 /// Processor in the loop with the firmware in QEMU. See the module
@@ -222,7 +237,16 @@ impl<S: Transport> QemuLink<S> {
             None => locate_or_build_firmware()?,
         };
         let port = free_port()?;
-        let mut child = qemu_command(&elf, &format!("tcp:127.0.0.1:{port},server=on,wait=on"))
+        let args: Vec<String> = options
+            .rate_hz
+            .map(|r| format!("--rate-hz={r}"))
+            .into_iter()
+            .collect();
+        // nodelay: QEMU writes the replies a byte at a time; with Nagle's
+        // algorithm on its end each tick waited for the host's delayed ACK
+        // (about 40 ms), which made processor-in-the-loop runs 30× slower.
+        let serial = format!("tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on");
+        let mut child = qemu_command_with_args(&elf, &serial, &args)
             .spawn()
             .map_err(|e| LinkError::Open {
                 link: "qemu".into(),
@@ -267,7 +291,18 @@ impl<S: Transport> QemuLink<S> {
         }
         match Client::connect(wrap(stream), options.client, "qemu") {
             Ok(link) => {
+                let reported = link.info().tick_rate_hz;
+                let wanted = options.rate_hz.unwrap_or(1000);
                 this.link = Some(link);
+                if reported != wanted {
+                    let why = this.finish();
+                    return Err(LinkError::Open {
+                        link: "qemu".into(),
+                        reason: format!(
+                            "the firmware runs at {reported} Hz, not the requested {wanted} Hz; {why}"
+                        ),
+                    });
+                }
                 Ok(this)
             }
             Err(e) => {
