@@ -3,10 +3,14 @@
 //! what it needs (the thumbv7em-none-eabihf target, rustfmt, clippy, and
 //! `qemu-system-arm` with apt-get), then runs formatting, lints, the no_std
 //! cross builds, both firmware boards, and the workspace tests (which include
-//! the processor-in-the-loop run of the firmware in QEMU).
+//! the processor-in-the-loop run of the firmware in QEMU). `cargo xtask
+//! mcu-bench [--json]` measures the control tick on the emulated MCU
+//! ([`mcu_bench`]).
 
 use std::process::{Command, ExitCode};
 use std::time::Instant;
+
+mod mcu_bench;
 
 const THUMB: &str = "thumbv7em-none-eabihf";
 
@@ -168,9 +172,11 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
+        Some("mcu-bench") => mcu_bench::run(&args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask test    # fmt, clippy, no_std builds, firmware, tests incl. QEMU (what CI runs)"
+                "usage: cargo xtask test    # fmt, clippy, no_std builds, firmware, tests incl. QEMU (what CI runs)\n       \
+                 cargo xtask mcu-bench [--json] [--duration S] [--rate-hz N]    # tick cost per strategy on the emulated Cortex-M4F, sizes"
             );
             return ExitCode::from(2);
         }
