@@ -125,6 +125,11 @@ pub struct Summary {
     pub rms_tracking_error_m: Option<f64>,
     /// Simulated time (homing included) / wall-clock time of the simulation.
     pub real_time_factor: f64,
+    /// Simulated time / CPU time of the simulating thread (plant, and the
+    /// controller when it runs in-process; not the plots). `None` when the
+    /// thread's CPU clock is unavailable. On a shared machine this is the
+    /// figure that does not depend on what else runs.
+    pub real_time_factor_cpu: Option<f64>,
     /// Simulated duration, s.
     pub duration_s: f64,
     /// First time the controller was in the `fault` state, s (`None`: never).
@@ -208,6 +213,7 @@ pub fn summarise(
         } else {
             f64::INFINITY
         },
+        real_time_factor_cpu: None,
         duration_s,
         fault_time_s,
     }
@@ -226,6 +232,7 @@ impl Summary {
             "saturated_time_fraction": self.saturated_time_fraction,
             "rms_tracking_error_m": self.rms_tracking_error_m,
             "real_time_factor": if self.real_time_factor.is_finite() { json!(self.real_time_factor) } else { Value::Null },
+            "real_time_factor_cpu": self.real_time_factor_cpu.filter(|r| r.is_finite()),
             "fault_time_s": self.fault_time_s,
         })
     }

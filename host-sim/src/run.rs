@@ -193,6 +193,7 @@ pub fn simulate(
     let mut samples = Vec::with_capacity(total_ticks as usize + 1);
     let mut activated_at: Option<u64> = None;
     let started = Instant::now();
+    let cpu_started = thread_cpu_time_s();
     let mut last_pct = 0;
     let mut tick: u64 = 0;
     loop {
@@ -266,8 +267,11 @@ pub fn simulate(
         horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
         vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
     };
+    let cpu_s = thread_cpu_time_s()
+        .zip(cpu_started)
+        .map(|(end, start)| end - start);
     let homing_s = activated_at.map_or(0.0, |k| k as f64 * period_s);
-    let summary = record::summarise(
+    let mut summary = record::summarise(
         spec.strategy.name(),
         &samples,
         &walls,
@@ -276,11 +280,19 @@ pub fn simulate(
         tick as f64 * period_s,
         started.elapsed().as_secs_f64(),
     );
+    summary.real_time_factor_cpu = cpu_s.filter(|c| *c > 0.0).map(|c| tick as f64 * period_s / c);
     Ok(RunResult {
         summary,
         samples,
         homing_s,
     })
+}
+
+/// CPU time consumed by the calling thread, s (`None` if the clock is
+/// unavailable).
+pub fn thread_cpu_time_s() -> Option<f64> {
+    let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID).ok()?;
+    Some(t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
 }
 
 /// Writes `samples.csv`, `summary.json` and the plots of a run into `dir`.
@@ -398,7 +410,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>6}",
+        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>7} {:>7}",
         "strategy",
         "t_hor_s",
         "t_ver_s",
@@ -408,12 +420,13 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
         "sat%",
         "rms_mm",
         "fault_s",
-        "RTF"
+        "RTF",
+        "RTFcpu"
     );
     for (strategy, m) in results {
         let _ = writeln!(
             s,
-            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>6.1}",
+            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>7.1} {:>7}",
             strategy.name(),
             opt_ms(m.contact_horizontal_s),
             opt_ms(m.contact_vertical_s),
@@ -425,6 +438,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
                 .map_or("-".into(), |e| format!("{:.3}", e * 1e3)),
             opt_ms(m.fault_time_s),
             m.real_time_factor,
+            m.real_time_factor_cpu.map_or("-".into(), |r| format!("{r:.1}")),
         );
     }
     let _ = writeln!(

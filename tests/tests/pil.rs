@@ -244,6 +244,7 @@ fn walls_run_through_qemu_matches_in_process() {
         let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         let m = v.as_object_mut().unwrap();
         m.remove("real_time_factor");
+        m.remove("real_time_factor_cpu");
         m.remove("link");
         v
     };

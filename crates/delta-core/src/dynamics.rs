@@ -487,6 +487,15 @@ impl<T: Real> DeltaModel<T> {
 
     /// M and, with rates, C at `cfg` in closed form (see
     /// [`DeltaModel::equation_terms_at`]).
+    ///
+    /// Each leg is written in the coordinates p = (θ_i1, φ_i, θ_i3),
+    /// φ_i = θ_i1 + θ_i2, in which its kinetic energy (module documentation)
+    /// has the mass matrix M_p = [[k_0, B, −D], [B, A, 0], [−D, 0, k_33]]
+    /// (A = (m_r d² + I_rx) cos²θ_3 + I_rz sin²θ_3, B = m_r a_1 d cos θ_2 cos θ_3,
+    /// D = m_r a_1 d sin θ_2 sin θ_3) and velocity terms
+    /// C_p = Ṁ_p ṗ − ½ ∂(ṗᵀ M_p ṗ)/∂p; the rows of ∂p/∂θ are e_iᵀ and the
+    /// rod's rows of [`Configuration::leg_map`], so M = Σ Φ_pᵀ M_p Φ_p + m_p JᵀJ
+    /// and C = Σ Φ_pᵀ (M_p p̈⁰ + C_p) + m_p Jᵀ ẍ⁰ are a few outer products.
     fn mass_and_bias(
         &self,
         cfg: &Configuration<T>,
@@ -495,8 +504,11 @@ impl<T: Real> DeltaModel<T> {
         let g = &self.geometry;
         let j = &cfg.jacobian;
         let mp = self.inertia.platform_mass_kg;
+        let (k0, ka, krz, kb, k33) = self.leg_constants();
         let zero = Vector3::zeros();
         let w = theta_dot.copied().unwrap_or(zero);
+        let two = real::<T>(2.0);
+        let half = real::<T>(0.5);
         // Platform acceleration at θ̈ = 0: differentiating |u_i|² = a_2² twice,
         // u_i·ẍ⁰ = θ̇_i² u_i·∂²O_i2/∂θ_i1² − |u̇_i|², u̇_i = ẋ − ∂O_i2/∂θ_i1 θ̇_i.
         let mut elbow_curvature = [zero; LEGS];
@@ -517,31 +529,54 @@ impl<T: Real> DeltaModel<T> {
         let mut m = j.tr_mul(j) * mp;
         let mut c = j.tr_mul(&x_ddot0) * mp;
         let a2 = g.rod_m;
-        let two = real::<T>(2.0);
         for leg in 0..LEGS {
             let st = cfg.leg(g, leg)?;
             let (e_phi, e_x) = passive_axes(leg, &st);
-            let p = cfg.leg_map_of(g, leg, &st);
-            let mi = self.leg_mass_matrix_of(&st);
-            m += p.tr_mul(&(mi * p));
+            let (phi_row, theta3_row) = cfg.passive_rows(g, leg, &st);
+            let (s2, c2) = (st.sin_q[1], st.cos_q[1]);
+            let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
+            let a = ka * c3 * c3 + krz * s3 * s3;
+            let b = kb * c2 * c3;
+            let d = kb * s2 * s3;
+            // M += k_0 e eᵀ + A a aᵀ + k_33 b bᵀ + e wᵀ + w eᵀ, w = B a − D b.
+            let cross = phi_row * b - theta3_row * d;
+            for r in 0..3 {
+                for col in 0..3 {
+                    m[(r, col)] += a * phi_row[r] * phi_row[col] + k33 * theta3_row[r] * theta3_row[col];
+                }
+                m[(leg, r)] += cross[r];
+                m[(r, leg)] += cross[r];
+            }
+            m[(leg, leg)] += k0;
             if theta_dot.is_some() {
-                let q_dot = p * w;
-                let phi_dot = q_dot[0] + q_dot[1];
+                let (p1, p2, p3) = (w[leg], phi_row.dot(&w), theta3_row.dot(&w));
+                let psi_dot = p2 - p1;
                 // Passive accelerations at θ̈ = 0 from ü_i = ẍ⁰ − ∂²O_i2/∂θ² θ̇_i² = a_2 n̈:
-                // a_2 cos θ_i3 φ̈ = ü·e_φ + 2 a_2 sin θ_i3 φ̇ θ̇_i3,
-                // a_2 cos θ_i3 θ̈_i3 = ü·e_x + a_2 sin θ_i3 θ̇_i3².
+                // a_2 cos θ_3 φ̈ = ü·e_φ + 2 a_2 sin θ_3 φ̇ θ̇_3,
+                // a_2 cos θ_3 θ̈_3 = ü·e_x + a_2 sin θ_3 θ̇_3².
                 let u_ddot = x_ddot0 - elbow_curvature[leg] * (w[leg] * w[leg]);
-                let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
                 let k = T::one() / (a2 * c3);
-                let phi_ddot = (u_ddot.dot(&e_phi) + two * a2 * s3 * phi_dot * q_dot[2]) * k;
-                let theta3_ddot = (u_ddot.dot(&e_x) + a2 * s3 * q_dot[2] * q_dot[2]) * k;
-                // θ̈_i1 = 0, so θ̈_i2 = φ̈.
-                let q_ddot = Vector3::new(T::zero(), phi_ddot, theta3_ddot);
-                let ci = self.leg_velocity_terms_of(&st, &q_dot);
-                c += p.tr_mul(&(mi * q_ddot + ci));
+                let phi_ddot = (u_ddot.dot(&e_phi) + two * a2 * s3 * p2 * p3) * k;
+                let theta3_ddot = (u_ddot.dot(&e_x) + a2 * s3 * p3 * p3) * k;
+                // Partial derivatives of B and D (θ_2 = φ − θ_1) and A.
+                let (kc3s2, ks3c2) = (kb * c3 * s2, kb * s3 * c2);
+                let (b1, b2, b3) = (kc3s2, -kc3s2, -ks3c2);
+                let (d1, d2, d3) = (-ks3c2, ks3c2, kc3s2);
+                let a3 = two * (krz - ka) * s3 * c3;
+                let b_dot = -kc3s2 * psi_dot - ks3c2 * p3;
+                let d_dot = ks3c2 * psi_dot + kc3s2 * p3;
+                let cp1 = b_dot * p2 - d_dot * p3 - b1 * p1 * p2 + d1 * p1 * p3;
+                let cp2 = b_dot * p1 + a3 * p3 * p2 - b2 * p1 * p2 + d2 * p1 * p3;
+                let cp3 = -d_dot * p1 - half * a3 * p2 * p2 - b3 * p1 * p2 + d3 * p1 * p3;
+                // Φ_pᵀ (M_p p̈⁰ + C_p), p̈⁰ = (0, φ̈, θ̈_3).
+                let f1 = b * phi_ddot - d * theta3_ddot + cp1;
+                let f2 = a * phi_ddot + cp2;
+                let f3 = k33 * theta3_ddot + cp3;
+                c += phi_row * f2 + theta3_row * f3;
+                c[leg] += f1;
             }
         }
-        let m = (m + m.transpose()) * real::<T>(0.5);
+        let m = (m + m.transpose()) * half;
         if m.iter().chain(c.iter()).all(|v| v.is_finite()) {
             Ok((m, c))
         } else {

@@ -12,6 +12,12 @@ use crate::real;
 /// Number of legs of the Delta mechanism.
 pub const LEGS: usize = 3;
 
+/// √3 (the correctly rounded f64; converted to f32 it is the correctly
+/// rounded f32 √3 too), a constant rather than a square root per call: the
+/// leg rotations and inradii are used many times per control tick, and the
+/// MCU's `sqrtf` is software.
+const SQRT_3: f64 = 1.732_050_807_568_877_2;
+
 /// The five lengths that define a Delta mechanism, in metres.
 ///
 /// Coordinates follow the dissertation: origin at the centre of the base
@@ -125,13 +131,13 @@ impl<T: Real> Geometry<T> {
     /// r_B = L_B·√3/6: distance from the base centre to the axis of each
     /// actuated joint (midpoint of a base side, Table 1), m.
     pub fn base_inradius_m(&self) -> T {
-        self.base_side_m * real::<T>(3.0).sqrt() / real(6.0)
+        self.base_side_m * real::<T>(SQRT_3) / real(6.0)
     }
 
     /// r_P = L_P·√3/6: distance from the platform centre to each rod-pair
     /// midpoint P_i (Table 1), m.
     pub fn platform_inradius_m(&self) -> T {
-        self.platform_side_m * real::<T>(3.0).sqrt() / real(6.0)
+        self.platform_side_m * real::<T>(SQRT_3) / real(6.0)
     }
 
     /// r_B − r_P = (L_B − L_P)·√3/6, m.
@@ -148,7 +154,7 @@ impl<T: Real> Geometry<T> {
 
 /// cos α_i and sin α_i of leg `leg` (0-based), α = 0°, 120°, 240° (Table 1).
 pub fn leg_rotation<T: Real>(leg: usize) -> (T, T) {
-    let half_sqrt3 = real::<T>(3.0).sqrt() / real(2.0);
+    let half_sqrt3 = real::<T>(SQRT_3) / real(2.0);
     match leg % LEGS {
         0 => (T::one(), T::zero()),
         1 => (real(-0.5), half_sqrt3),

@@ -295,7 +295,7 @@ pub fn forward_kinematics_roots<T: Real>(
     let (s, c) = sines_and_cosines(theta);
     let centres = sphere_centres(g, &s, &c);
     let [r1, r2] = closed_form_roots(g, &centres)?;
-    let (r1, r2) = (refine_fk(g, &centres, r1), refine_fk(g, &centres, r2));
+    let (r1, r2) = (refine_fk(g, &centres, r1, 2), refine_fk(g, &centres, r2, 2));
     let roots = order_roots(&centres, r1, r2);
     if roots.iter().all(|r| r.iter().all(|v| v.is_finite())) {
         Ok(roots)
@@ -307,8 +307,10 @@ pub fn forward_kinematics_roots<T: Real>(
 /// The forward kinematics of the control tick from the sphere centres
 /// ([`sphere_centres`], from the tick's sines and cosines): the root
 /// nearest `previous` (the last estimate, for continuity), or the physical
-/// root without one, refined by two Newton steps; the other root is not
-/// refined. Same roots as [`forward_kinematics_roots`]. Control tick.
+/// root without one, refined by Newton steps (two in f32, whose closed form
+/// loses digits; one in f64, whose closed form is good to ~10⁻¹³ m, and
+/// Newton squares the error); the other root is not refined. The same roots
+/// as [`forward_kinematics_roots`]. Control tick.
 pub fn forward_kinematics_of_centres<T: Real>(
     g: &Geometry<T>,
     centres: &[Vector3<T>; LEGS],
@@ -320,7 +322,8 @@ pub fn forward_kinematics_of_centres<T: Real>(
         Some(p) if (b - p).norm_squared() < (a - p).norm_squared() => b,
         _ => a,
     };
-    let x = refine_fk(g, centres, x0);
+    let steps = if T::default_epsilon() < real(1e-10) { 1 } else { 2 };
+    let x = refine_fk(g, centres, x0, steps);
     if x.iter().all(|v| v.is_finite()) {
         Ok(x)
     } else {
@@ -393,16 +396,16 @@ fn closed_form_roots<T: Real>(
     Ok([sol(z1), sol(z2)])
 }
 
-/// Two Newton steps on the sphere equations |x − c_i|² = a_2², in the
+/// `steps` Newton steps on the sphere equations |x − c_i|² = a_2², in the
 /// cancellation-free form (x − c_i first), to polish the closed form (whose
 /// expanded K_i4 loses digits in f32): x ← x − U⁻¹ r / 2 with the rows
 /// u_i = x − c_i of U, inverted in closed form. Falls back to the input
 /// when U is singular (at the mirror plane both roots coincide).
-fn refine_fk<T: Real>(g: &Geometry<T>, c: &[Vector3<T>; LEGS], x0: Vector3<T>) -> Vector3<T> {
+fn refine_fk<T: Real>(g: &Geometry<T>, c: &[Vector3<T>; LEGS], x0: Vector3<T>, steps: usize) -> Vector3<T> {
     let a2sq = g.rod_m * g.rod_m;
     let half = real::<T>(0.5);
     let mut x = x0;
-    for _ in 0..2 {
+    for _ in 0..steps {
         let u = [x - c[0], x - c[1], x - c[2]];
         let r = Vector3::new(
             u[0].norm_squared() - a2sq,

@@ -125,9 +125,17 @@ impl<T: Real> MotorParams<T> {
     /// Dry friction at the link, −n c tanh(θ̇/ω_s), N·m ((6.1.10), (6.1.13),
     /// smoothed; see [`MotorParams::friction_smoothing_rad_per_s`]).
     pub fn dry_friction_torque_nm(&self, theta_dot_rad_per_s: T) -> T {
-        -self.gear_ratio
-            * self.dry_friction_nm
-            * (theta_dot_rad_per_s / self.friction_smoothing_rad_per_s).tanh()
+        let x = theta_dot_rad_per_s / self.friction_smoothing_rad_per_s;
+        // Beyond |x| = 20 tanh rounds to ±1 in f32 and f64 (libm returns
+        // ±(1 − tiny) there): skip the exponentials, same result.
+        let t = if x > real(20.0) {
+            T::one()
+        } else if x < real(-20.0) {
+            -T::one()
+        } else {
+            x.tanh()
+        };
+        -self.gear_ratio * self.dry_friction_nm * t
     }
 
     /// Torque the motor delivers to the link, N·m, excluding the reflected

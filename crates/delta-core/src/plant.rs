@@ -113,15 +113,30 @@ impl<T: Real> Plant<T> {
         f_ext_n: &Vector3<T>,
         tau_extra_nm: &Vector3<T>,
     ) -> Result<Evaluation<T>, DynamicsError> {
-        let [theta, theta_dot, qs, qs_dot] = split(s);
-        let cfg = Configuration::of(&self.model.geometry, &theta)?;
+        let cfg = Configuration::of(&self.model.geometry, &split(s)[0])?;
+        self.evaluate_at(&cfg, s, u_v, f_ext_n, tau_extra_nm)
+    }
+
+    /// [`Plant::evaluate_with`] at the state's [`Configuration`] `cfg`
+    /// (computed by the caller, e.g. once for the ground truth and the
+    /// first Runge–Kutta stage). `cfg` must be the configuration of the
+    /// state's θ.
+    pub fn evaluate_at(
+        &self,
+        cfg: &Configuration<T>,
+        s: &State<T>,
+        u_v: &Vector3<T>,
+        f_ext_n: &Vector3<T>,
+        tau_extra_nm: &Vector3<T>,
+    ) -> Result<Evaluation<T>, DynamicsError> {
+        let [_, theta_dot, qs, qs_dot] = split(s);
         let x = cfg.x_m;
         let x_dot = cfg.platform_velocity(&theta_dot);
         let f_s = self.sensor.spring_force_n(&qs, &qs_dot, &x, &x_dot);
         let tau = self.motor.link_torques_nm(u_v, &theta_dot);
         let theta_ddot = self
             .model
-            .forward_dynamics_at(&cfg, &theta_dot, &(tau + tau_extra_nm), &(-f_s))?;
+            .forward_dynamics_at(cfg, &theta_dot, &(tau + tau_extra_nm), &(-f_s))?;
         let qs_ddot = self.sensor.acceleration_m_per_s2(&f_s, f_ext_n);
         Ok(Evaluation {
             state_dot: join([&theta_dot, &theta_ddot, &qs_dot, &qs_ddot]),

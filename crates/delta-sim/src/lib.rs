@@ -26,7 +26,7 @@ use std::fmt;
 
 use delta_core::dynamics::DynamicsError;
 
-pub use plant_sim::{NoiseSource, PlantSim, SimConfig, StopContact, Truth};
+pub use plant_sim::{NoiseSource, PlantSim, SimConfig, StopContact, Truth, DEFAULT_MAX_STEP_S};
 pub use users::{
     CircleWithStrokes, HandModel, HandParams, NoUser, ScriptedPush, SetPointPath, User, Waypoints,
     SECTION_7_1_START_M,

@@ -4,8 +4,17 @@
 //! # Integration step
 //!
 //! The state s = [θ, θ̇, q_s, q̇_s] (12, f64) is advanced with the classical
-//! fixed-step RK4 in `substeps` equal sub-steps per control period. The
-//! fastest dynamics of the plant with the default parameters are
+//! fixed-step RK4, each control period cut into the fewest equal sub-steps
+//! no longer than [`SimConfig::max_step_s`] (default
+//! [`DEFAULT_MAX_STEP_S`] = 0.5 ms: two per 1 kHz period, one from 2 kHz
+//! up). One right-hand side is one [`Configuration`] (each sine once, the
+//! closed-form FK and Jacobian) and the closed-form M, C, G and solve of
+//! [`delta_core::dynamics::DeltaModel::forward_dynamics_at`]; the joint
+//! stops enter the same solve; the first stage's configuration is also the
+//! ground truth the user reacts to and the end-of-period truth, so a
+//! sub-step costs exactly four.
+//!
+//! The fastest dynamics of the plant with the default parameters are
 //!
 //! * the sensor mass on its spring, √(k_s/m_s) = √(4·10⁴/0.02) = 1414 rad/s,
 //!   coupled with the platform: the linearisation (6.3.8) at the home
@@ -16,15 +25,45 @@
 //!   poles at −460 to −794 s⁻¹;
 //! * the joint stops below, √(k_stop/M_θθ) ≈ 590 rad/s by design.
 //!
-//! The rule is h·|λ|_max ≤ 0.2: RK4's stability limit on the real axis is
-//! 2.78 and its local error ~ (h|λ|)⁵/120, i.e. ≤ 3·10⁻⁶ of the fast mode's
-//! amplitude per step at 0.2. That rule alone would allow h = 140 µs
-//! (8 sub-steps at 1 kHz); we take h = 20 µs (50 sub-steps, h|λ|_max = 0.029)
-//! because the joint-stop contact and the user force held over each
-//! sub-step are only first-order accurate, and because 1e-9 m agreement
-//! of the trajectories under step halving is required: the test
-//! `halving_the_step_converges` checks it over 0.2 s, and
-//! `step_resolves_the_fastest_mode` re-reads |λ|_max from the linearisation.
+//! At h = 0.5 ms, h|λ|_max = 0.72: RK4 is stable there with a wide margin
+//! (its stability boundary is near |hλ| = 2.6-2.8 in these directions):
+//! for every decaying eigenvalue of the linearisation RK4's amplification
+//! factor is at most 0.8 and within 2.2·10⁻³ of the exact e^{hλ} (the
+//! sensor mode's, the worst; test `step_is_stable_on_every_mode`), an error
+//! on that mode's small amplitude that is damped out within 1.4 ms
+//! (ζω = 707 s⁻¹). What is bought and
+//! what is paid, against a reference at h = 2.5 µs (the walls scenario of
+//! section 7.1 with the impedance controller: homing and 1.5 s, the
+//! reference run's drive replayed open loop, `tests/tests/integrator.rs`;
+//! encoder quantum 2π/(2048·6.3) = 4.87·10⁻⁴ rad):
+//!
+//! | h | sub-steps at 1 kHz | max \|Δθ\| | in encoder counts | max \|Δx\| | max \|ΔF_sensor\| | plant-only CPU real-time factor |
+//! |---|---|---|---|---|---|---|
+//! | 20 µs (the earlier default) | 50 | 9.7·10⁻⁹ rad | 0.00002 | 6.9·10⁻¹⁰ m | 1.6·10⁻⁵ N | 11× |
+//! | 50 µs | 20 | 3.0·10⁻⁸ rad | 0.00006 | 2.3·10⁻⁹ m | 2.6·10⁻⁵ N | 27× |
+//! | 100 µs | 10 | 1.5·10⁻⁷ rad | 0.0003 | 7.0·10⁻⁹ m | 1.0·10⁻⁴ N | 53× |
+//! | 250 µs | 4 | 1.4·10⁻⁵ rad | 0.029 | 6.5·10⁻⁷ m | 5.8·10⁻⁴ N | 129× |
+//! | **500 µs (default)** | 2 | 1.6·10⁻⁵ rad | 0.034 | 7.8·10⁻⁷ m | 2.6·10⁻³ N | 258× |
+//! | 1 ms | 1 | 2.0·10⁻⁵ rad | 0.041 | 1.8·10⁻⁶ m | 3.8·10⁻² N | 517× |
+//!
+//! (Release build on the shared 2-core machine: CPU time of the
+//! replay of 3102 periods; the whole in-process run, controller and
+//! recording included, runs at about 220× real time in CPU time at the
+//! default step.) In closed loop the impedance run's metrics are the same
+//! at 0.5 ms and 20 µs (contact times to the ms, penetrations within 2 %,
+//! test `closed_loop_metrics_against_the_fine_step`); the admittance and
+//! force runs are chaotic at the contacts: their penetrations move more
+//! with the noise seed than with the step.
+//!
+//! 0.5 ms keeps the trajectory within a twentieth of an encoder count and
+//! the force reading within a quarter of the ADC's 0.01 N; 1 ms would be
+//! twice as fast but puts the sensor reading's transients 4 ADC counts off.
+//! The joint-stop contact and the user force held over each sub-step are
+//! only first-order accurate; both are resolved at the tick (a scripted
+//! push switches at tick boundaries). A user that reacts to the handle
+//! (the hand model of the circle scenario) sees the handle once per
+//! sub-step; `halving_the_step_converges` checks RK4's own convergence at
+//! fine steps.
 //!
 //! # Inputs
 //!
@@ -38,9 +77,11 @@
 //! requested from a [`User`] at the start of every sub-step and held over
 //! the sub-step.
 
-use delta_core::dynamics::DeltaModel;
-use delta_core::jacobian::jacobian;
-use delta_core::kinematics::forward_kinematics;
+use delta_core::configuration::Configuration;
+use delta_core::dynamics::{DeltaModel, DynamicsError};
+
+/// Default longest RK4 step, s (see the module documentation).
+pub const DEFAULT_MAX_STEP_S: f64 = 0.5e-3;
 use delta_core::nalgebra::Vector3;
 use delta_core::plant::{join, split, Plant, State, STATES};
 use delta_core::sensor::SensorParams;
@@ -143,9 +184,11 @@ pub struct SimConfig {
     pub sensor: SensorParams<f64>,
     /// Control rate, Hz (1000: the dissertation's 1 kHz, sections 2 and 7.1).
     pub control_rate_hz: f64,
-    /// RK4 sub-steps per control period (50: h = 20 µs at 1 kHz, see the
-    /// module documentation).
-    pub substeps: u32,
+    /// Longest RK4 step, s (default [`DEFAULT_MAX_STEP_S`] = 0.5 ms: two
+    /// sub-steps per 1 kHz period, one at 2 kHz and above; see the module
+    /// documentation). Each control period is cut into the fewest equal
+    /// sub-steps no longer than this.
+    pub max_step_s: f64,
     /// Contact model of the joint stops.
     pub stops: StopContact,
     /// The joint angles at which the encoders read 0, rad. `None` (default):
@@ -169,7 +212,8 @@ impl Default for SimConfig {
 
 impl SimConfig {
     /// The simulator of a device with the interface `spec`, the mechanism
-    /// `model` and the force sensor `sensor`; 1 kHz, 50 sub-steps, default
+    /// `model` and the force sensor `sensor`; 1 kHz, RK4 steps of at most
+    /// [`DEFAULT_MAX_STEP_S`], default
     /// stop contact, encoders referenced at power-up, seed 0.
     pub fn from_spec(spec: DeviceSpec<f64>, model: DeltaModel<f64>, sensor: SensorParams<f64>) -> Self {
         Self {
@@ -177,7 +221,7 @@ impl SimConfig {
             model,
             sensor,
             control_rate_hz: 1000.0,
-            substeps: 50,
+            max_step_s: DEFAULT_MAX_STEP_S,
             stops: StopContact::default(),
             encoder_reference_rad: None,
             seed: 0,
@@ -226,8 +270,11 @@ impl SimConfig {
                 self.control_rate_hz
             )));
         }
-        if self.substeps == 0 {
-            return Err(SimError::InvalidConfig("substeps must be at least 1".into()));
+        if !(self.max_step_s.is_finite() && self.max_step_s > 0.0) {
+            return Err(SimError::InvalidConfig(format!(
+                "max_step_s must be positive and finite, got {}",
+                self.max_step_s
+            )));
         }
         if let Some(r) = self.encoder_reference_rad {
             if !r.iter().all(|v| v.is_finite()) {
@@ -239,13 +286,21 @@ impl SimConfig {
         self.stops.validate()
     }
 
+    /// RK4 sub-steps per control period: the fewest equal ones no longer
+    /// than [`SimConfig::max_step_s`] (at least 1).
+    pub fn substeps(&self) -> u32 {
+        let n = (1.0 / (self.control_rate_hz * self.max_step_s) - 1e-9).ceil();
+        // Validated positive; `as` saturates.
+        (n as u32).max(1)
+    }
+
     /// The integration step h = 1/(control_rate_hz · substeps), s.
     pub fn step_s(&self) -> f64 {
         1.0 / self.substep_rate_hz()
     }
 
     fn substep_rate_hz(&self) -> f64 {
-        self.control_rate_hz * f64::from(self.substeps)
+        self.control_rate_hz * f64::from(self.substeps())
     }
 }
 
@@ -337,6 +392,9 @@ pub struct PlantSim {
     noise: NoiseSource,
     frame: SensorFrame,
     truth: Truth,
+    /// The configuration of `state` (its FK and Jacobian), shared by the
+    /// ground truth and the first Runge–Kutta stage of the next sub-step.
+    configuration: Configuration<f64>,
 }
 
 impl PlantSim {
@@ -350,6 +408,11 @@ impl PlantSim {
         let [theta, ..] = split(&initial_state);
         let reference = config.encoder_reference_rad.map(Vector3::from).unwrap_or(theta);
         let zero = Vector3::zeros();
+        let configuration =
+            Configuration::of(&config.model.geometry, &theta).map_err(|e| SimError::Model {
+                t_s: 0.0,
+                source: e.into(),
+            })?;
         let mut sim = Self {
             config,
             state: initial_state,
@@ -377,8 +440,9 @@ impl PlantSim {
                 voltage_v: zero,
                 stop_torque_nm: zero,
             },
+            configuration,
         };
-        sim.truth = sim.truth_at(&initial_state, 0.0)?;
+        sim.truth = sim.truth_of(&initial_state, &configuration, 0.0);
         sim.sample_sensors();
         Ok(sim)
     }
@@ -449,31 +513,55 @@ impl PlantSim {
     ) -> Result<(), SimError> {
         let h = self.config.step_s();
         let rate = self.config.substep_rate_hz();
+        let plant = self.config.plant();
+        let geometry = self.config.model.geometry;
+        let inv_mass = 1.0 / self.config.sensor.mass_kg;
+        let model_err = |t_s: f64| move |source: DynamicsError| SimError::Model { t_s, source };
+        let zero = Vector3::zeros();
         let mut s = self.state;
+        let mut cfg = self.configuration;
         let mut index = self.substep_index;
         let mut f_user = self.user_force_n;
-        for _ in 0..self.config.substeps {
+        for _ in 0..self.config.substeps() {
             let t = index as f64 / rate;
-            let mut truth = self.truth_at(&s, t)?;
+            // First stage without the user's force: its configuration is
+            // the ground truth the user reacts to; the force enters the
+            // sensor mass's acceleration linearly, (F_s + F_ext)/m_s.
+            let [theta, theta_dot, ..] = split(&s);
+            let stop = self.stop_torques(&theta, &theta_dot);
+            let e1 = plant
+                .evaluate_at(&cfg, &s, &u_v, &zero, &stop)
+                .map_err(model_err(t))?;
+            let mut truth = self.truth_of(&s, &cfg, t);
             truth.voltage_v = u_v;
             truth.user_force_n = f_user;
             f_user = user.force_n(t, &truth);
             if !f_user.iter().all(|v| v.is_finite()) {
                 return Err(SimError::NonFiniteUserForce { t_s: t });
             }
-            s = self.rk4(&s, &u_v, &f_user, h, t)?;
-            index += 1;
-            if !s.iter().all(|v| v.is_finite()) {
-                return Err(SimError::NonFiniteState {
-                    t_s: index as f64 / rate,
-                });
+            let mut k1 = e1.state_dot;
+            for i in 0..3 {
+                k1[9 + i] += f_user[i] * inv_mass;
             }
+            let k2 = self.derivative(&plant, &(s + k1 * (0.5 * h)), &u_v, &f_user, t)?;
+            let k3 = self.derivative(&plant, &(s + k2 * (0.5 * h)), &u_v, &f_user, t)?;
+            let k4 = self.derivative(&plant, &(s + k3 * h), &u_v, &f_user, t)?;
+            for i in 0..STATES {
+                s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            index += 1;
+            let t_next = index as f64 / rate;
+            if !s.iter().all(|v| v.is_finite()) {
+                return Err(SimError::NonFiniteState { t_s: t_next });
+            }
+            cfg = Configuration::of(&geometry, &split(&s)[0]).map_err(|e| model_err(t_next)(e.into()))?;
         }
         let t_end = index as f64 / rate;
-        let mut truth = self.truth_at(&s, t_end)?;
+        let mut truth = self.truth_of(&s, &cfg, t_end);
         truth.voltage_v = u_v;
         truth.user_force_n = f_user;
         self.state = s;
+        self.configuration = cfg;
         self.substep_index = index;
         self.ticks += 1;
         self.voltage_v = u_v;
@@ -532,53 +620,21 @@ impl PlantSim {
     }
 
     /// ṡ with the joint stops: the stop torques enter (6.3.4) beside the
-    /// motor torques, so θ̈ gains M(θ)⁻¹ τ_stop (the equation is linear in
-    /// the torque). Plant simulation.
+    /// motor torques, in the same solve. Plant simulation.
     fn derivative(
         &self,
+        plant: &Plant<f64>,
         s: &State<f64>,
         u_v: &Vector3<f64>,
         f_n: &Vector3<f64>,
         t: f64,
     ) -> Result<State<f64>, SimError> {
-        let model_err = |source| SimError::Model { t_s: t, source };
-        let mut ds = self.config.plant().rhs(s, u_v, f_n).map_err(model_err)?;
         let [theta, theta_dot, ..] = split(s);
         let tau = self.stop_torques(&theta, &theta_dot);
-        if tau != Vector3::zeros() {
-            let m = self.config.model.mass_matrix(&theta).map_err(model_err)?;
-            let acc = m
-                .cholesky()
-                .ok_or(SimError::Model {
-                    t_s: t,
-                    source: delta_core::dynamics::DynamicsError::SingularMassMatrix,
-                })?
-                .solve(&tau);
-            for k in 0..3 {
-                ds[3 + k] += acc[k];
-            }
-        }
-        Ok(ds)
-    }
-
-    /// One classical RK4 step of length `h` from `s` at time `t`.
-    fn rk4(
-        &self,
-        s: &State<f64>,
-        u_v: &Vector3<f64>,
-        f_n: &Vector3<f64>,
-        h: f64,
-        t: f64,
-    ) -> Result<State<f64>, SimError> {
-        let k1 = self.derivative(s, u_v, f_n, t)?;
-        let k2 = self.derivative(&(s + k1 * (0.5 * h)), u_v, f_n, t)?;
-        let k3 = self.derivative(&(s + k2 * (0.5 * h)), u_v, f_n, t)?;
-        let k4 = self.derivative(&(s + k3 * h), u_v, f_n, t)?;
-        let mut next: State<f64> = *s;
-        for i in 0..STATES {
-            next[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-        Ok(next)
+        plant
+            .evaluate_with(s, u_v, f_n, &tau)
+            .map(|e| e.state_dot)
+            .map_err(|source| SimError::Model { t_s: t, source })
     }
 
     fn stop_torques(&self, theta: &Vector3<f64>, theta_dot: &Vector3<f64>) -> Vector3<f64> {
@@ -586,29 +642,22 @@ impl PlantSim {
         Vector3::from_fn(|k, _| self.config.stops.torque_nm(low, high, theta[k], theta_dot[k]))
     }
 
-    /// Kinematic truth at state `s` (one FK, one Jacobian).
-    fn truth_at(&self, s: &State<f64>, t: f64) -> Result<Truth, SimError> {
-        let model_err = |source: delta_core::KinematicsError| SimError::Model {
-            t_s: t,
-            source: source.into(),
-        };
+    /// Kinematic truth at state `s` whose configuration is `cfg`.
+    fn truth_of(&self, s: &State<f64>, cfg: &Configuration<f64>, t: f64) -> Truth {
         let [theta, theta_dot, qs, qs_dot] = split(s);
-        let g = &self.config.model.geometry;
-        let x = forward_kinematics(g, &theta).map_err(model_err)?;
-        let j = jacobian(g, &x, &theta).map_err(model_err)?;
-        Ok(Truth {
+        Truth {
             t_s: t,
             theta_rad: theta,
             theta_dot_rad_per_s: theta_dot,
-            x_m: x,
-            x_dot_m_per_s: j * theta_dot,
+            x_m: cfg.x_m,
+            x_dot_m_per_s: cfg.platform_velocity(&theta_dot),
             q_s_m: qs,
             q_s_dot_m_per_s: qs_dot,
-            measured_force_n: self.config.sensor.measured_force_n(&qs, &x),
+            measured_force_n: self.config.sensor.measured_force_n(&qs, &cfg.x_m),
             user_force_n: self.user_force_n,
             voltage_v: self.voltage_v,
             stop_torque_nm: self.stop_torques(&theta, &theta_dot),
-        })
+        }
     }
 
     /// Encoders from the true angles: floor((θ − θ_ref) · counts per rad);
@@ -681,23 +730,48 @@ mod tests {
     }
 
     #[test]
-    fn step_resolves_the_fastest_mode() {
+    fn step_is_stable_on_every_mode() {
         let config = SimConfig::default();
+        assert_eq!(config.substeps(), 2);
+        assert_eq!(config.step_s(), 0.5e-3);
         let p = config.plant();
         let (s0, u0) = p.rest_state(&home()).unwrap();
         let (a, _, _, _) = p.linearise(&s0, &u0, &Vector3::zeros()).unwrap();
-        let fastest = a
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max);
-        println!("|λ|max = {fastest:.1} rad/s, h = {:.2e} s", config.step_s());
+        let h = config.step_s();
+        // RK4's amplification factor R(z) = 1 + z + z²/2 + z³/6 + z⁴/24.
+        let rk4 = |z: delta_core::nalgebra::Complex<f64>| {
+            let one = delta_core::nalgebra::Complex::new(1.0, 0.0);
+            one + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0
+        };
+        let eig = a.complex_eigenvalues();
+        let fastest = eig.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        // Every decaying mode decays under RK4 too, and at nearly the
+        // exact rate e^{hλ} (the fastest mode has the largest error).
+        let (mut worst_r, mut worst_rel) = (0.0f64, 0.0f64);
+        for l in eig.iter().filter(|l| l.re < -1.0) {
+            let r = rk4(*l * h);
+            let exact = (*l * h).exp();
+            worst_r = worst_r.max(r.norm());
+            worst_rel = worst_rel.max((r - exact).norm() / exact.norm());
+        }
+        println!(
+            "|λ|max = {fastest:.1} rad/s, h|λ|max = {:.2}, max |R(hλ)| {worst_r:.3}, max |R(hλ) − e^(hλ)|/|e^(hλ)| {worst_rel:.2e}",
+            fastest * h
+        );
         assert!(fastest > 1400.0 && fastest < 1500.0, "{fastest}");
-        assert!(fastest * config.step_s() <= 0.2);
-        assert_eq!(config.step_s(), 20e-6);
+        assert!(worst_r < 0.85, "{worst_r}");
+        assert!(worst_rel < 3e-3, "{worst_rel}");
         // The stop contact mode is slower than the sensor mode.
         let m = p.model.mass_matrix(&s0.fixed_rows::<3>(0).into()).unwrap();
         assert!((config.stops.stiffness_nm_per_rad / m[(0, 0)]).sqrt() < fastest);
+        // Every rate gets the fewest sub-steps no longer than the bound.
+        for (rate, n) in [(1000.0, 2), (2000.0, 1), (4000.0, 1), (8000.0, 1), (500.0, 4)] {
+            let c = SimConfig {
+                control_rate_hz: rate,
+                ..SimConfig::default()
+            };
+            assert_eq!(c.substeps(), n, "{rate} Hz");
+        }
     }
 
     #[test]
@@ -805,9 +879,11 @@ mod tests {
 
     #[test]
     fn halving_the_step_converges() {
+        // RK4's own convergence, at the fine steps of the earlier default
+        // (20 µs and 10 µs).
         let run = |substeps: u32| {
             let (mut sim, duty) = resting(SimConfig {
-                substeps,
+                max_step_s: 1e-3 / f64::from(substeps),
                 ..SimConfig::default()
             });
             let mut push = ScriptedPush {
@@ -1000,10 +1076,10 @@ mod tests {
     fn errors_are_reported_not_panicked() {
         let bad = |c: SimConfig| PlantSim::at_rest(c, &home()).unwrap_err().to_string();
         let msg = bad(SimConfig {
-            substeps: 0,
+            max_step_s: 0.0,
             ..SimConfig::default()
         });
-        assert!(msg.contains("substeps"), "{msg}");
+        assert!(msg.contains("max_step_s"), "{msg}");
         let msg = bad(SimConfig {
             control_rate_hz: f64::NAN,
             ..SimConfig::default()
