@@ -66,6 +66,11 @@ pub const MAIN_JOB_STRATEGIES: [Strategy; 4] = [
     Strategy::Modal,
 ];
 
+/// Time the device spends in Idle (motors off) after homing before the
+/// host enables the strategy, s: one tick at the dissertation's 1 kHz, the
+/// same time at every rate.
+pub const IDLE_BEFORE_ENABLE_S: f64 = 1e-3;
+
 /// How to run one simulation.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
@@ -192,6 +197,8 @@ pub fn simulate(
     let total_ticks = (spec.duration_s * spec.rate_hz).round() as u64;
     let mut samples = Vec::with_capacity(total_ticks as usize + 1);
     let mut activated_at: Option<u64> = None;
+    let idle_ticks_before_enable = ((IDLE_BEFORE_ENABLE_S * spec.rate_hz).round() as u64).max(1);
+    let mut idle_ticks = 0u64;
     let started = Instant::now();
     let cpu_started = thread_cpu_time_s();
     let mut last_pct = 0;
@@ -201,8 +208,14 @@ pub fn simulate(
         let truth = sim.truth();
         let reply = link.tick(tick * period_us, &frame)?;
         let state = reply.telemetry.state;
+        if activated_at.is_none() && state == StateId::Idle {
+            idle_ticks += 1;
+        }
         match activated_at {
-            None if state == StateId::Idle => {
+            // The strategy is enabled after IDLE_BEFORE_ENABLE_S of Idle
+            // (motors off), whatever the rate: one tick at 1 kHz, eight at
+            // 8 kHz, so every rate starts from the same physical state.
+            None if state == StateId::Idle && idle_ticks >= idle_ticks_before_enable => {
                 link.command(Command::SelectStrategy(spec.strategy))?;
                 link.command(Command::Enable)?;
                 activated_at = Some(tick + 1);

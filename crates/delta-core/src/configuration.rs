@@ -285,6 +285,28 @@ impl<T: Real> Configuration<T> {
         Ok([self.leg_map(g, 0)?, self.leg_map(g, 1)?, self.leg_map(g, 2)?])
     }
 
+    /// θ̇ = J⁻¹ ẋ (3.7.4), rad/s, without a solve: J = U⁻¹ diag(u_i·∂O_i2/∂θ_i1),
+    /// so θ̇_i = u_i·ẋ / (u_i·∂O_i2/∂θ_i1). `Singular` at a serial singularity
+    /// (the divisor vanishes). Control tick.
+    pub fn joint_velocity(
+        &self,
+        g: &Geometry<T>,
+        x_dot_m_per_s: &Vector3<T>,
+    ) -> Result<Vector3<T>, KinematicsError> {
+        let mut out = Vector3::zeros();
+        for leg in 0..LEGS {
+            let u = self.rod_m(leg);
+            let d = crate::kinematics::elbow_derivative_sc(g, leg, self.sin_theta[leg], self.cos_theta[leg]);
+            let k = u.dot(&d);
+            // |u·∂O/∂θ| ≤ a_1 a_2: compare against that scale.
+            if !(k.abs() > crate::real::<T>(1e-9) * g.lower_arm_m * g.rod_m) {
+                return Err(KinematicsError::Singular);
+            }
+            out[leg] = u.dot(x_dot_m_per_s) / k;
+        }
+        Ok(out)
+    }
+
     /// ẋ = J θ̇ (3.6.9), m/s.
     pub fn platform_velocity(&self, theta_dot_rad_per_s: &Vector3<T>) -> Vector3<T> {
         self.jacobian * theta_dot_rad_per_s

@@ -39,8 +39,7 @@ use crate::dynamics::{DeltaModel, DynamicsError};
 use crate::environment::{Environment, EnvironmentError, VirtualMass, VirtualMassParams, WallScene};
 use crate::error::KinematicsError;
 use crate::filters::{Discretisation, FilterError, FirstOrder, LeadLag, PerAxis};
-use crate::jacobian::jacobian;
-use crate::kinematics::{forward_kinematics_roots, inverse_kinematics};
+use crate::kinematics::{inverse_kinematics, physical_root};
 use crate::motor::MotorParams;
 use crate::plant::Plant;
 use crate::real;
@@ -953,8 +952,7 @@ impl<T: Real> Controller<T> for ComputedTorqueController<T> {
         let v = qd_ddot + e_dot * self.kd_per_s + e * self.kp_per_s2;
         let tau = terms.mass * v + terms.bias_nm + terms.gravity_nm;
         let u = self.output.torque_voltage(&tau);
-        let x_ref =
-            forward_kinematics_roots(&self.output.model.geometry, &qd).map_or(m.configuration.x_m, |r| r[0]);
+        let x_ref = physical_root(&self.output.model.geometry, &qd).unwrap_or(m.configuration.x_m);
         self.time_s += dt_s;
         Ok(Command {
             voltage_v: self.output.finish(u)?,
@@ -1028,8 +1026,7 @@ impl<T: Real> Controller<T> for PdGravityController<T> {
             - m.theta_dot_rad_per_s * self.kd_nm_s_per_rad
             + g;
         let u = self.output.torque_voltage(&tau);
-        let x_ref =
-            forward_kinematics_roots(&self.output.model.geometry, &qd).map_or(m.configuration.x_m, |r| r[0]);
+        let x_ref = physical_root(&self.output.model.geometry, &qd).unwrap_or(m.configuration.x_m);
         Ok(Command {
             voltage_v: self.output.finish(u)?,
             reference_x_m: x_ref,
@@ -1168,8 +1165,7 @@ impl<T: Real> Controller<T> for ModalController<T> {
         let (x_ref, v_ref) = self.mass.step_at(&m.force_n, &m.configuration.x_m, dt_s);
         let g = &self.output.model.geometry;
         let theta_ref = inverse_kinematics(g, &x_ref)?;
-        let j_ref = jacobian(g, &x_ref, &theta_ref)?;
-        let theta_dot_ref = j_ref.lu().solve(&v_ref).ok_or(KinematicsError::Singular)?;
+        let theta_dot_ref = Configuration::at(g, &x_ref, &theta_ref)?.joint_velocity(g, &v_ref)?;
         let mut err = SMatrix::<T, 6, 1>::zeros();
         err.fixed_rows_mut::<3>(0)
             .copy_from(&(m.configuration.theta_rad - theta_ref));

@@ -331,6 +331,16 @@ pub fn forward_kinematics_of_centres<T: Real>(
     }
 }
 
+/// The physical forward-kinematics root of `theta`, rad (the first of
+/// [`forward_kinematics_roots`], the same value), computed as the tick
+/// does: each sine once, the closed form, only that root refined. No
+/// iterative fallback (see [`forward_kinematics`] for one). Control tick.
+pub fn physical_root<T: Real>(g: &Geometry<T>, theta: &Vector3<T>) -> Result<Vector3<T>, KinematicsError> {
+    check_finite(theta)?;
+    let (s, c) = sines_and_cosines(theta);
+    forward_kinematics_of_centres(g, &sphere_centres(g, &s, &c), None)
+}
+
 /// [physical, mirror]: the physical root is on the side of the centres'
 /// plane along n = (c_2 − c_1) × (c_3 − c_1), where det J_x = 8 (x − c_1)·n > 0.
 fn order_roots<T: Real>(c: &[Vector3<T>; LEGS], r1: Vector3<T>, r2: Vector3<T>) -> [Vector3<T>; 2] {

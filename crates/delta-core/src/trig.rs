@@ -67,8 +67,8 @@ const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
 /// PIO2_2 have few significant bits, so k·PIO2_1 and k·PIO2_2 are exact
 /// for |k| < 2¹⁶.
 const PIO2_1: f32 = 1.570_312_5;
-const PIO2_2: f32 = 4.837_512_969_970_703e-4;
-const PIO2_3: f32 = 7.549_789_954_891_882e-8;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
 
 /// sin r on |r| ≤ π/4 (Cephes `sinf`): r + r³ P(r²).
 #[inline]

@@ -1,0 +1,78 @@
+//! The plant simulator: one right-hand side of the full model (6.3.4)-(6.3.5)
+//! and one 1 ms control period of `PlantSim` (RK4 at the default step,
+//! joint stops, sensors), on the drive of a closed-loop walls run replayed
+//! in order; and the mechanism alone (no motors, sensor, stops), the
+//! quantity the MuJoCo peer comparison times (`benches/mujoco/`).
+//!
+//! Results log (host x86_64, `cargo bench -p delta-benches --bench simulator
+//! -- --warm-up-time 1 --measurement-time 3`, criterion medians, shared
+//! 2-core machine with other builds running):
+//! RESULTS_LOG
+
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use delta_core::dynamics::DeltaModel;
+use delta_core::nalgebra::Vector3;
+use delta_core::plant::Plant;
+use delta_proto::Actuation;
+use delta_sim::{PlantSim, ScriptedPush, SimConfig, SECTION_7_1_START_M};
+
+/// Periods of the replayed drive.
+const PERIODS: usize = 1500;
+
+fn plant(c: &mut Criterion) {
+    let p = Plant::<f64>::default();
+    let (mut s, u) = p
+        .rest_state(&Vector3::new(0.01, -0.005, 0.091))
+        .expect("reachable");
+    // Moving, with the sensor loaded: every term is non-trivial.
+    s[3] = 0.3;
+    s[4] = -0.2;
+    s[5] = 0.1;
+    s[8] -= 0.7 / p.sensor.stiffness_n_per_m;
+    c.bench_function("plant rhs f64", |b| {
+        b.iter(|| p.rhs(black_box(&s), &u, &Vector3::new(0.0, 0.0, -0.7)))
+    });
+
+    // One control period at home with the holding duty and the 7.1 push.
+    let (sim0, hold) =
+        PlantSim::at_rest(SimConfig::default(), &Vector3::from(SECTION_7_1_START_M)).expect("home");
+    let duty = sim0.actuation_for_voltage(&hold);
+    let drive: Vec<Actuation> = (0..PERIODS)
+        .map(|k| Actuation {
+            duty: duty.duty.map(|d| d + ((k % 13) as i16 - 6) * 40),
+        })
+        .collect();
+    c.bench_function("plant step 1 ms (default RK4 step, stops, sensors)", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut done = 0u64;
+            while done < iters {
+                let mut sim = sim0.clone();
+                let mut user = ScriptedPush::section_7_1();
+                let n = (PERIODS as u64).min(iters - done) as usize;
+                let t = Instant::now();
+                for a in &drive[..n] {
+                    let _ = black_box(sim.step(black_box(a), &mut user));
+                }
+                total += t.elapsed();
+                done += n as u64;
+            }
+            total
+        })
+    });
+
+    // The mechanism alone: forward dynamics (closed form) under gravity.
+    let m = DeltaModel::<f64>::default();
+    let theta = delta_core::kinematics::inverse_kinematics(&m.geometry, &Vector3::new(0.0, 0.0, 0.091))
+        .expect("home");
+    let w = Vector3::new(1.0, -0.5, 0.2);
+    let zero = Vector3::zeros();
+    c.bench_function("mechanism forward dynamics f64", |b| {
+        b.iter(|| m.forward_dynamics(black_box(&theta), black_box(&w), &zero, &zero))
+    });
+}
+
+criterion_group!(benches, plant);
+criterion_main!(benches);

@@ -1,0 +1,211 @@
+//! The complete control tick of every strategy on the host, with realistic
+//! inputs: the sensor frames (and estimates) of a closed-loop run of the
+//! walls scenario of section 7.1 (plant + controller, after homing: free
+//! motion, the horizontal wall from 0.04-0.14 s, both walls from
+//! 0.55-0.85 s), 1000 ticks per strategy, replayed in order.
+//!
+//! * `app tick f32 <strategy>`: `delta_controller::App::tick` itself, the
+//!   firmware's code (encoder decoding, filtered rates, forward kinematics,
+//!   the configuration, the law with gravity compensation, limits, duty,
+//!   telemetry). The App is restored from its state at activation whenever
+//!   the recording is exhausted (outside the timed region).
+//! * `core tick f32|f64 <strategy>`: the generic part in both precisions:
+//!   the tick's `Configuration` from θ (FK nearest the previous estimate,
+//!   Jacobian, sines once), the measurement, the law with its output stage.
+//!
+//! Results log (host x86_64, `cargo bench -p delta-benches --bench tick --
+//! --warm-up-time 1 --measurement-time 3`, criterion medians, on the shared
+//! 2-core machine with other builds running; target: ≤ 1 µs median):
+//! RESULTS_LOG
+
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use delta_controller::session::pil_config;
+use delta_controller::App;
+use delta_core::configuration::Configuration;
+use delta_core::control::{AnyController, ControlParams, Controller, Measurement, Strategy};
+use delta_core::dynamics::DeltaModel;
+use delta_core::motor::MotorParams;
+use delta_core::nalgebra::Vector3;
+use delta_core::Real;
+use delta_proto::{Command, SensorFrame, StateId};
+use delta_sim::{PlantSim, ScriptedPush, SimConfig, Truth, User};
+
+/// Active ticks recorded per strategy.
+const TICKS: usize = 1000;
+
+/// The scenario's push from the activation time on.
+struct FromActivation {
+    push: ScriptedPush,
+    t0_s: f64,
+}
+
+impl User for FromActivation {
+    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
+        if t_s < self.t0_s {
+            Vector3::zeros()
+        } else {
+            self.push.force_n(t_s - self.t0_s, truth)
+        }
+    }
+}
+
+/// One recorded estimate (f32, as the App computed it).
+#[derive(Clone, Copy)]
+struct Estimate {
+    theta: Vector3<f32>,
+    theta_dot: Vector3<f32>,
+    x_ddot: Vector3<f32>,
+    force: Vector3<f32>,
+}
+
+struct Recording {
+    /// The App at its first Active tick.
+    app: App,
+    /// The `now_us` of that tick.
+    t0_us: u64,
+    frames: Vec<SensorFrame>,
+    estimates: Vec<Estimate>,
+}
+
+/// A closed-loop run of the walls scenario with `strategy`, from power-up;
+/// records `TICKS` active ticks (fewer if the device leaves Active).
+fn record(strategy: Strategy) -> Recording {
+    let cfg = SimConfig::default();
+    let stop = cfg.spec.upper_stop_rad;
+    let theta = Vector3::new(stop, stop, stop);
+    let x = delta_core::kinematics::forward_kinematics(&cfg.model.geometry, &theta).expect("stop pose");
+    let z = Vector3::zeros();
+    let mut sim = PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).expect("simulator");
+    let mut app = App::new(pil_config()).expect("config");
+    let mut user = FromActivation {
+        push: ScriptedPush::section_7_1(),
+        t0_s: f64::INFINITY,
+    };
+    let mut start: Option<(App, u64)> = None;
+    let (mut frames, mut estimates) = (Vec::new(), Vec::new());
+    for k in 0..20_000u64 {
+        let now = k * 1000;
+        let frame = sim.sensors();
+        if start.is_some() {
+            frames.push(frame);
+        }
+        let out = app.tick(now, &frame);
+        if start.is_some() {
+            if out.telemetry.state != StateId::Active || frames.len() == TICKS {
+                break;
+            }
+            let m = app.measurement();
+            estimates.push(Estimate {
+                theta: m.configuration.theta_rad,
+                theta_dot: m.theta_dot_rad_per_s,
+                x_ddot: m.x_ddot_m_per_s2,
+                force: m.force_n,
+            });
+        }
+        if start.is_none() && out.telemetry.state == StateId::Idle {
+            app.handle(&Command::SelectStrategy(strategy)).expect("select");
+            app.handle(&Command::Enable).expect("enable");
+            start = Some((app.clone(), now + 1000));
+            user.t0_s = (k + 1) as f64 * 1e-3;
+        }
+        sim.step(&out.actuation, &mut user).expect("plant");
+    }
+    let (app0, t0_us) = start.expect("homing finished");
+    frames.truncate(estimates.len());
+    Recording {
+        app: app0,
+        t0_us,
+        frames,
+        estimates,
+    }
+}
+
+fn app_tick(c: &mut Criterion, strategy: Strategy, rec: &Recording) {
+    c.bench_function(&format!("app tick f32 {}", strategy.name()), |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut done = 0u64;
+            while done < iters {
+                let mut app = rec.app.clone();
+                let n = (rec.frames.len() as u64).min(iters - done) as usize;
+                let t = Instant::now();
+                for (k, f) in rec.frames[..n].iter().enumerate() {
+                    black_box(app.tick(rec.t0_us + k as u64 * 1000, black_box(f)));
+                }
+                total += t.elapsed();
+                done += n as u64;
+            }
+            total
+        })
+    });
+}
+
+fn core_tick<T: Real>(c: &mut Criterion, strategy: Strategy, rec: &Recording, name: &str) {
+    let cast = |v: &Vector3<f32>| v.map(|x| delta_core::real::<T>(f64::from(x)));
+    let inputs: Vec<[Vector3<T>; 4]> = rec
+        .estimates
+        .iter()
+        .map(|e| {
+            [
+                cast(&e.theta),
+                cast(&e.theta_dot),
+                cast(&e.x_ddot),
+                cast(&e.force),
+            ]
+        })
+        .collect();
+    let model: DeltaModel<T> = DeltaModel::default();
+    let params: ControlParams<T> = ControlParams::default();
+    let controller =
+        AnyController::new(strategy, &params, model, MotorParams::default()).expect("controller");
+    let dt = delta_core::real::<T>(1e-3);
+    let g = model.geometry;
+    c.bench_function(&format!("core tick {name} {}", strategy.name()), |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut done = 0u64;
+            while done < iters {
+                let mut law = controller;
+                let mut previous: Option<Vector3<T>> = None;
+                let n = (inputs.len() as u64).min(iters - done) as usize;
+                let t = Instant::now();
+                for [theta, theta_dot, x_ddot, force] in &inputs[..n] {
+                    let Ok(cfg) = Configuration::near(&g, black_box(theta), previous.as_ref()) else {
+                        continue;
+                    };
+                    previous = Some(cfg.x_m);
+                    let m = Measurement {
+                        configuration: cfg,
+                        theta_dot_rad_per_s: *theta_dot,
+                        x_dot_m_per_s: cfg.platform_velocity(theta_dot),
+                        x_ddot_m_per_s2: *x_ddot,
+                        force_n: *force,
+                    };
+                    let _ = black_box(law.step(&m, dt));
+                }
+                total += t.elapsed();
+                done += n as u64;
+            }
+            total
+        })
+    });
+}
+
+fn ticks(c: &mut Criterion) {
+    for strategy in Strategy::ALL {
+        let rec = record(strategy);
+        eprintln!(
+            "{}: {} active ticks recorded from the walls scenario",
+            strategy.name(),
+            rec.frames.len()
+        );
+        app_tick(c, strategy, &rec);
+        core_tick::<f32>(c, strategy, &rec, "f32");
+        core_tick::<f64>(c, strategy, &rec, "f64");
+    }
+}
+
+criterion_group!(benches, ticks);
+criterion_main!(benches);
