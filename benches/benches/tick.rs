@@ -20,7 +20,7 @@
 
 use std::time::{Duration, Instant};
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_group, Criterion};
 use delta_controller::session::pil_config;
 use delta_controller::App;
 use delta_core::configuration::Configuration;
@@ -142,9 +142,10 @@ fn app_tick(c: &mut Criterion, strategy: Strategy, rec: &Recording) {
     });
 }
 
-fn core_tick<T: Real>(c: &mut Criterion, strategy: Strategy, rec: &Recording, name: &str) {
+/// The core-tick inputs of a recording in precision `T`, and its law.
+fn core_setup<T: Real>(strategy: Strategy, rec: &Recording) -> (Vec<[Vector3<T>; 4]>, AnyController<T>) {
     let cast = |v: &Vector3<f32>| v.map(|x| delta_core::real::<T>(f64::from(x)));
-    let inputs: Vec<[Vector3<T>; 4]> = rec
+    let inputs = rec
         .estimates
         .iter()
         .map(|e| {
@@ -160,31 +161,41 @@ fn core_tick<T: Real>(c: &mut Criterion, strategy: Strategy, rec: &Recording, na
     let params: ControlParams<T> = ControlParams::default();
     let controller =
         AnyController::new(strategy, &params, model, MotorParams::default()).expect("controller");
+    (inputs, controller)
+}
+
+/// Runs the core tick over `inputs` in order (a fresh law, as at activation).
+fn core_pass<T: Real>(inputs: &[[Vector3<T>; 4]], controller: &AnyController<T>) {
+    let g = DeltaModel::<T>::default().geometry;
     let dt = delta_core::real::<T>(1e-3);
-    let g = model.geometry;
+    let mut law = *controller;
+    let mut previous: Option<Vector3<T>> = None;
+    for [theta, theta_dot, x_ddot, force] in inputs {
+        let Ok(cfg) = Configuration::near(&g, black_box(theta), previous.as_ref()) else {
+            continue;
+        };
+        previous = Some(cfg.x_m);
+        let m = Measurement {
+            configuration: cfg,
+            theta_dot_rad_per_s: *theta_dot,
+            x_dot_m_per_s: cfg.platform_velocity(theta_dot),
+            x_ddot_m_per_s2: *x_ddot,
+            force_n: *force,
+        };
+        let _ = black_box(law.step(&m, dt));
+    }
+}
+
+fn core_tick<T: Real>(c: &mut Criterion, strategy: Strategy, rec: &Recording, name: &str) {
+    let (inputs, controller) = core_setup::<T>(strategy, rec);
     c.bench_function(&format!("core tick {name} {}", strategy.name()), |b| {
         b.iter_custom(|iters| {
             let mut total = Duration::ZERO;
             let mut done = 0u64;
             while done < iters {
-                let mut law = controller;
-                let mut previous: Option<Vector3<T>> = None;
                 let n = (inputs.len() as u64).min(iters - done) as usize;
                 let t = Instant::now();
-                for [theta, theta_dot, x_ddot, force] in &inputs[..n] {
-                    let Ok(cfg) = Configuration::near(&g, black_box(theta), previous.as_ref()) else {
-                        continue;
-                    };
-                    previous = Some(cfg.x_m);
-                    let m = Measurement {
-                        configuration: cfg,
-                        theta_dot_rad_per_s: *theta_dot,
-                        x_dot_m_per_s: cfg.platform_velocity(theta_dot),
-                        x_ddot_m_per_s2: *x_ddot,
-                        force_n: *force,
-                    };
-                    let _ = black_box(law.step(&m, dt));
-                }
+                core_pass(&inputs[..n], &controller);
                 total += t.elapsed();
                 done += n as u64;
             }
@@ -207,5 +218,53 @@ fn ticks(c: &mut Criterion) {
     }
 }
 
+fn thread_cpu_s() -> f64 {
+    nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID)
+        .map_or(f64::NAN, |t| t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
+}
+
+/// Median over 31 runs of `f` of this thread's CPU time per tick
+/// (descheduled time excluded), ns.
+fn cpu_median_ns(ticks: usize, mut f: impl FnMut()) -> f64 {
+    let mut per_tick: Vec<f64> = (0..31)
+        .map(|_| {
+            let c0 = thread_cpu_s();
+            f();
+            (thread_cpu_s() - c0) / ticks as f64
+        })
+        .collect();
+    per_tick.sort_by(f64::total_cmp);
+    per_tick[per_tick.len() / 2] * 1e9
+}
+
+/// The ticks in CPU time of the benchmark thread, per strategy.
+fn cpu_time_table() {
+    println!("\nper tick in CPU time of the benchmark thread (median of 31 replays of the recorded walls run), ns:");
+    println!(
+        "  {:<16} {:>12} {:>14} {:>14}",
+        "strategy", "app tick f32", "core tick f32", "core tick f64"
+    );
+    for strategy in Strategy::ALL {
+        let rec = record(strategy);
+        let n = rec.frames.len();
+        let app = cpu_median_ns(n, || {
+            let mut app = rec.app.clone();
+            for (k, f) in rec.frames.iter().enumerate() {
+                black_box(app.tick(rec.t0_us + k as u64 * 1000, black_box(f)));
+            }
+        });
+        let (i32_, c32) = core_setup::<f32>(strategy, &rec);
+        let (i64_, c64) = core_setup::<f64>(strategy, &rec);
+        let f32_ = cpu_median_ns(i32_.len(), || core_pass(&i32_, &c32));
+        let f64_ = cpu_median_ns(i64_.len(), || core_pass(&i64_, &c64));
+        println!("  {:<16} {app:>12.0} {f32_:>14.0} {f64_:>14.0}", strategy.name());
+    }
+}
+
 criterion_group!(benches, ticks);
-criterion_main!(benches);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    cpu_time_table();
+}

@@ -53,6 +53,7 @@ fn impedance_walls_stop_the_platform_and_respect_the_supply() {
         "saturated_time_fraction",
         "rms_tracking_error_m",
         "real_time_factor",
+        "real_time_factor_cpu",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
     }

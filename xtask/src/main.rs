@@ -119,6 +119,28 @@ fn firmware(cargo: &str, board: &str) -> Result<(), String> {
     in_dir(&["build", "--release"])
 }
 
+/// The MuJoCo peer comparison (benches/benches/peer.rs), optional: it runs
+/// when the Python package `mujoco` is importable, and is skipped with a
+/// message otherwise (the test command never installs it, so it does not
+/// depend on PyPI being reachable). It checks that both simulators run the
+/// scenario and reports their accuracy and speed; it asserts nothing about
+/// speed.
+fn peer_comparison(cargo: &str) -> Result<(), String> {
+    let importable = Command::new("python3")
+        .args(["-c", "import mujoco"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !importable {
+        say("MuJoCo peer comparison skipped: the Python package `mujoco` is not installed (optional; `pip install mujoco` to include it)");
+        return Ok(());
+    }
+    say("MuJoCo peer comparison (quick): cargo bench -p delta-benches --bench peer -- --quick");
+    run(
+        cargo,
+        &["bench", "-p", "delta-benches", "--bench", "peer", "--", "--quick"],
+    )
+}
+
 fn test() -> Result<(), String> {
     let cargo = cargo();
     let start = Instant::now();
@@ -161,6 +183,7 @@ fn test() -> Result<(), String> {
     firmware(&cargo, "qemu")?;
     say("workspace tests (cargo test), including processor-in-the-loop under QEMU");
     run(&cargo, &["test", "--workspace"])?;
+    peer_comparison(&cargo)?;
     say(&format!(
         "all checks passed in {:.0} s",
         start.elapsed().as_secs_f64()
