@@ -256,3 +256,41 @@ fn walls_run_through_qemu_matches_in_process() {
     assert!(report.contains("QEMU exited: exit status: 0"), "{report}");
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// The rate is a boot argument of the QEMU firmware: at 8 kHz the device
+/// reports 8000 Hz in the handshake and the run is byte-identical to the
+/// in-process one at 8 kHz.
+#[test]
+fn eight_khz_run_through_qemu_matches_in_process() {
+    let base = std::env::temp_dir().join(format!("delta-tests-pil8k-{}", std::process::id()));
+    let run = |link: LinkSpec| {
+        let out = base.join(link.to_string());
+        let spec = RunSpec {
+            strategy: Strategy::Impedance,
+            scenario: Scenario::Walls,
+            duration_s: 0.2,
+            rate_hz: 8000.0,
+            seed: 1,
+            out: out.clone(),
+            progress: false,
+        };
+        run_one(&spec, &Params::default(), &link).unwrap_or_else(|e| panic!("{link}: {e}"));
+        out
+    };
+    let (q, i) = (run(LinkSpec::Qemu), run(LinkSpec::InProcess));
+    let csv_q = std::fs::read(q.join("samples.csv")).unwrap();
+    let csv_i = std::fs::read(i.join("samples.csv")).unwrap();
+    assert_eq!(csv_q.len(), csv_i.len());
+    assert!(
+        csv_q == csv_i,
+        "samples.csv differs between QEMU and in-process at 8 kHz"
+    );
+    let report = std::fs::read_to_string(q.join("firmware_report.txt")).unwrap();
+    assert!(report.contains("rate_hz=8000"), "{report}");
+    // 0.2 s at 8 kHz: 1601 recorded ticks, all Active.
+    assert!(
+        report_field(&report, "pil: tick-active", "ticks") >= 1601,
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}
