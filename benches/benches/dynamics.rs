@@ -9,11 +9,14 @@
 //!   3.52 / 2.33 µs; full-model RHS (plant, f64) 2.58 µs. Gravity compensation
 //!   every tick costs about a thousandth of a 1 kHz period on the host.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use common::cpu_line;
+use criterion::{black_box, criterion_group, Criterion};
 use delta_core::dynamics::DeltaModel;
 use delta_core::nalgebra::Vector3;
 use delta_core::plant::Plant;
 use delta_core::real;
+
+mod common;
 
 fn bench_scalar<T: delta_core::Real>(c: &mut Criterion, name: &str) {
     let m: DeltaModel<T> = DeltaModel::default();
@@ -45,5 +48,37 @@ fn dynamics(c: &mut Criterion) {
     });
 }
 
+fn cpu_scalar<T: delta_core::Real>(name: &str) {
+    let m: DeltaModel<T> = DeltaModel::default();
+    let theta = Vector3::new(real::<T>(1.0544), real(0.89358), real(0.53135));
+    let w = Vector3::new(real::<T>(1.0), real(-1.0), real(1.0));
+    let tau = Vector3::new(real::<T>(0.1), real(0.1), real(0.2));
+    let f = Vector3::new(real::<T>(0.1), real(-0.2), real(3.0));
+    cpu_line(&format!("gravity_torques {name}"), 20_000, || {
+        let _ = black_box(m.gravity_torques(black_box(&theta)));
+    });
+    cpu_line(&format!("mass_matrix {name}"), 20_000, || {
+        let _ = black_box(m.mass_matrix(black_box(&theta)));
+    });
+    cpu_line(&format!("forward_dynamics {name}"), 20_000, || {
+        let _ = black_box(m.forward_dynamics(black_box(&theta), black_box(&w), &tau, &f));
+    });
+    cpu_line(&format!("inverse_dynamics {name}"), 5_000, || {
+        let _ = black_box(m.inverse_dynamics(black_box(&theta), black_box(&w), &tau, &f));
+    });
+}
+
 criterion_group!(benches, dynamics);
-criterion_main!(benches);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
+    cpu_scalar::<f64>("f64");
+    cpu_scalar::<f32>("f32");
+    let p = Plant::<f64>::default();
+    let (s, u) = p.rest_state(&Vector3::new(0.0, 0.0, 0.091)).expect("reachable");
+    cpu_line("plant rhs f64 (at rest)", 20_000, || {
+        let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::zeros()));
+    });
+}

@@ -10,11 +10,14 @@
 //!   0.5 µs on the host. On-MCU cycle counts come with the firmware (QEMU
 //!   -icount).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use common::cpu_line;
+use criterion::{black_box, criterion_group, Criterion};
 use delta_core::jacobian::{conditioning, jacobian};
 use delta_core::kinematics::{forward_kinematics, inverse_kinematics};
 use delta_core::nalgebra::Vector3;
 use delta_core::{real, Geometry};
+
+mod common;
 
 fn bench_scalar<T: delta_core::Real>(c: &mut Criterion, name: &str) {
     let g: Geometry<T> = Geometry::default();
@@ -39,5 +42,30 @@ fn kinematics(c: &mut Criterion) {
     bench_scalar::<f32>(c, "f32");
 }
 
+fn cpu_scalar<T: delta_core::Real>(name: &str) {
+    let g: Geometry<T> = Geometry::default();
+    let x = Vector3::new(real::<T>(0.01), real(-0.015), real(0.095));
+    let theta = inverse_kinematics(&g, &x).expect("reachable");
+    cpu_line(&format!("ik {name}"), 20_000, || {
+        let _ = black_box(inverse_kinematics(&g, black_box(&x)));
+    });
+    cpu_line(&format!("fk {name}"), 20_000, || {
+        let _ = black_box(forward_kinematics(&g, black_box(&theta)));
+    });
+    cpu_line(&format!("jacobian {name}"), 20_000, || {
+        let _ = black_box(jacobian(&g, black_box(&x), black_box(&theta)));
+    });
+    cpu_line(&format!("conditioning {name}"), 5_000, || {
+        let _ = black_box(conditioning(&g, black_box(&x), black_box(&theta)));
+    });
+}
+
 criterion_group!(benches, kinematics);
-criterion_main!(benches);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
+    cpu_scalar::<f64>("f64");
+    cpu_scalar::<f32>("f32");
+}

@@ -11,12 +11,15 @@
 
 use std::time::{Duration, Instant};
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use common::{cpu_line, cpu_median_ns};
+use criterion::{black_box, criterion_group, Criterion};
 use delta_core::dynamics::DeltaModel;
 use delta_core::nalgebra::Vector3;
 use delta_core::plant::Plant;
 use delta_proto::Actuation;
 use delta_sim::{PlantSim, ScriptedPush, SimConfig, SECTION_7_1_START_M};
+
+mod common;
 
 /// Periods of the replayed drive.
 const PERIODS: usize = 1500;
@@ -74,5 +77,48 @@ fn plant(c: &mut Criterion) {
     });
 }
 
+/// The same in CPU time of this thread.
+fn cpu_time_table() {
+    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
+    let p = Plant::<f64>::default();
+    let (mut s, u) = p.rest_state(&Vector3::new(0.01, -0.005, 0.091)).expect("reachable");
+    s[3] = 0.3;
+    s[4] = -0.2;
+    s[5] = 0.1;
+    s[8] -= 0.7 / p.sensor.stiffness_n_per_m;
+    cpu_line("plant rhs f64", 20_000, || {
+        let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::new(0.0, 0.0, -0.7)));
+    });
+    let (sim0, hold) = PlantSim::at_rest(SimConfig::default(), &Vector3::from(SECTION_7_1_START_M)).expect("home");
+    let duty = sim0.actuation_for_voltage(&hold);
+    let ns = cpu_median_ns(PERIODS, || {
+        let mut sim = sim0.clone();
+        let mut user = ScriptedPush::section_7_1();
+        for k in 0..PERIODS {
+            let a = Actuation {
+                duty: duty.duty.map(|d| d + ((k % 13) as i16 - 6) * 40),
+            };
+            let _ = black_box(sim.step(black_box(&a), &mut user));
+        }
+    });
+    println!(
+        "  {:<52} {ns:>9.0} ns  ({:.0}× real time, plant only)",
+        "plant step 1 ms (default RK4 step, stops, sensors)",
+        1e6 / ns
+    );
+    let m = DeltaModel::<f64>::default();
+    let theta = delta_core::kinematics::inverse_kinematics(&m.geometry, &Vector3::new(0.0, 0.0, 0.091)).expect("home");
+    let w = Vector3::new(1.0, -0.5, 0.2);
+    let zero = Vector3::zeros();
+    cpu_line("mechanism forward dynamics f64", 20_000, || {
+        let _ = black_box(m.forward_dynamics(black_box(&theta), black_box(&w), &zero, &zero));
+    });
+}
+
 criterion_group!(benches, plant);
-criterion_main!(benches);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    cpu_time_table();
+}

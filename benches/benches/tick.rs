@@ -20,6 +20,7 @@
 
 use std::time::{Duration, Instant};
 
+use common::{cpu_line, cpu_median_ns};
 use criterion::{black_box, criterion_group, Criterion};
 use delta_controller::session::pil_config;
 use delta_controller::App;
@@ -31,6 +32,8 @@ use delta_core::nalgebra::Vector3;
 use delta_core::Real;
 use delta_proto::{Command, SensorFrame, StateId};
 use delta_sim::{PlantSim, ScriptedPush, SimConfig, Truth, User};
+
+mod common;
 
 /// Active ticks recorded per strategy.
 const TICKS: usize = 1000;
@@ -218,25 +221,6 @@ fn ticks(c: &mut Criterion) {
     }
 }
 
-fn thread_cpu_s() -> f64 {
-    nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID)
-        .map_or(f64::NAN, |t| t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
-}
-
-/// Median over 31 runs of `f` of this thread's CPU time per tick
-/// (descheduled time excluded), ns.
-fn cpu_median_ns(ticks: usize, mut f: impl FnMut()) -> f64 {
-    let mut per_tick: Vec<f64> = (0..31)
-        .map(|_| {
-            let c0 = thread_cpu_s();
-            f();
-            (thread_cpu_s() - c0) / ticks as f64
-        })
-        .collect();
-    per_tick.sort_by(f64::total_cmp);
-    per_tick[per_tick.len() / 2] * 1e9
-}
-
 /// The ticks in CPU time of the benchmark thread, per strategy.
 fn cpu_time_table() {
     println!("\nper tick in CPU time of the benchmark thread (median of 31 replays of the recorded walls run), ns:");
@@ -259,6 +243,14 @@ fn cpu_time_table() {
         let f64_ = cpu_median_ns(i64_.len(), || core_pass(&i64_, &c64));
         println!("  {:<16} {app:>12.0} {f32_:>14.0} {f64_:>14.0}", strategy.name());
     }
+    // The kinematic part alone (FK nearest the last estimate, J, sines).
+    let rec = record(Strategy::Impedance);
+    let theta = rec.estimates[rec.estimates.len() / 2].theta;
+    let g = DeltaModel::<f32>::default().geometry;
+    let cfg = Configuration::of(&g, &theta).expect("configuration");
+    cpu_line("Configuration::near f32 (the estimator's kinematics)", 20_000, || {
+        let _ = black_box(Configuration::near(&g, black_box(&theta), Some(&cfg.x_m)));
+    });
 }
 
 criterion_group!(benches, ticks);
