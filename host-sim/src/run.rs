@@ -69,6 +69,11 @@ pub const MAIN_JOB_STRATEGIES: [Strategy; 4] = [
     Strategy::Modal,
 ];
 
+/// Time the device spends in Idle (motors off) after homing before the
+/// host enables the strategy, s: one tick at the dissertation's 1 kHz, the
+/// same time at every rate.
+pub const IDLE_BEFORE_ENABLE_S: f64 = 1e-3;
+
 /// How to run one simulation.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
@@ -320,7 +325,10 @@ pub fn simulate(
     let retry_ticks = (0.05 * spec.rate_hz).round().max(1.0) as u64;
     let mut samples = Vec::with_capacity(total_ticks as usize + 1);
     let mut activated_at: Option<u64> = None;
+    let idle_ticks_before_enable = ((IDLE_BEFORE_ENABLE_S * spec.rate_hz).round() as u64).max(1);
+    let mut idle_ticks = 0u64;
     let started = Instant::now();
+    let cpu_started = thread_cpu_time_s();
     let mut last_pct = 0;
     let mut tick: u64 = 0;
     let mut phase = Phase::Homing;
@@ -356,6 +364,9 @@ pub fn simulate(
         };
         let reply = link.tick(tick * period_us, &frame)?;
         let state = reply.telemetry.state;
+        if activated_at.is_none() && state == StateId::Idle {
+            idle_ticks += 1;
+        }
         // Ticks of the first injected event, link event and device fault.
         if let Some(plan) = &plan {
             let injected = plan.lock().unwrap_or_else(|p| p.into_inner()).injected.total();
@@ -378,7 +389,13 @@ pub fn simulate(
                 phase = Phase::Homing;
                 user.let_go = true;
             }
-            (Phase::Homing | Phase::Cleared, StateId::Idle) => {
+            // The strategy is first enabled after IDLE_BEFORE_ENABLE_S of
+            // Idle (motors off), whatever the rate: one tick at 1 kHz,
+            // eight at 8 kHz, so every rate starts from the same physical
+            // state; after a recovery at once.
+            (Phase::Homing | Phase::Cleared, StateId::Idle)
+                if activated_at.is_some() || idle_ticks >= idle_ticks_before_enable =>
+            {
                 if spec.faults.has_stall() {
                     link.command(Command::SetParameter {
                         id: ParamId::WatchdogTimeoutMs,
@@ -389,6 +406,7 @@ pub fn simulate(
                         value: 1.0,
                     })?;
                 }
+
                 link.command(Command::SelectStrategy(spec.strategy))?;
                 link.command(Command::Enable)?;
                 phase = Phase::Running;
@@ -533,8 +551,11 @@ pub fn simulate(
         horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
         vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
     };
+    let cpu_s = thread_cpu_time_s()
+        .zip(cpu_started)
+        .map(|(end, start)| end - start);
     let homing_s = activated_at.map_or(0.0, |k| k as f64 * period_s);
-    let summary = record::summarise(
+    let mut summary = record::summarise(
         spec.strategy.name(),
         &samples,
         &walls,
@@ -543,6 +564,7 @@ pub fn simulate(
         tick as f64 * period_s,
         started.elapsed().as_secs_f64(),
     );
+    summary.real_time_factor_cpu = cpu_s.filter(|c| *c > 0.0).map(|c| tick as f64 * period_s / c);
     Ok(RunResult {
         summary,
         samples,
@@ -550,6 +572,13 @@ pub fn simulate(
         faults: faulty.then_some(outcome),
         extremes,
     })
+}
+
+/// CPU time consumed by the calling thread, s (`None` if the clock is
+/// unavailable).
+pub fn thread_cpu_time_s() -> Option<f64> {
+    let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID).ok()?;
+    Some(t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
 }
 
 /// Writes `samples.csv`, `summary.json`, the plots and `index.html` (the
@@ -580,18 +609,30 @@ pub fn write_outputs(
 
 /// A device on a link carries its own configuration (the defaults): the host
 /// cannot hand it another model, motor, device spec, control parameters or
-/// rate.
+/// rate. The QEMU firmware takes its rate as a boot argument, so
+/// `--link qemu` accepts `--rate-hz` when the period is a whole number of
+/// µs (the device reports its rate in the handshake, which is checked).
 fn require_builtin(config: &DeviceConfig, link: &LinkSpec) -> Result<()> {
     let builtin = device_config(&Params::default(), 1000.0);
-    if config.model != builtin.model
-        || config.spec != builtin.spec
-        || config.control != builtin.control
-        || config.tick_rate_hz != builtin.tick_rate_hz
-    {
+    if config.model != builtin.model || config.spec != builtin.spec || config.control != builtin.control {
         return Err(HostError::input(format!(
             "--link {link} runs the device's built-in parameters: drop the --params \
-             [geometry]/[inertia]/[world]/[motor]/[device]/[control] overrides and --rate-hz"
+             [geometry]/[inertia]/[world]/[motor]/[device]/[control] overrides"
         )));
+    }
+    if config.tick_rate_hz != builtin.tick_rate_hz {
+        let rate = config.tick_rate_hz;
+        let whole_us = rate.fract() == 0.0 && 1_000_000 % (rate as u32) == 0;
+        if !matches!(link, LinkSpec::Qemu) {
+            return Err(HostError::input(format!(
+                "--link {link} runs at the device's built-in rate: drop --rate-hz"
+            )));
+        }
+        if !whole_us {
+            return Err(HostError::input(format!(
+                "--link qemu needs a rate whose period is a whole number of µs (e.g. 1000, 2000, 4000, 8000), got --rate-hz {rate}"
+            )));
+        }
     }
     Ok(())
 }
@@ -605,7 +646,10 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
     Ok(match link {
         LinkSpec::InProcess => Box::new(InProcess::new(config)?),
         LinkSpec::Qemu => Box::new(crate::link::qemu::QemuLink::start(
-            &crate::link::qemu::QemuOptions::default(),
+            &crate::link::qemu::QemuOptions {
+                rate_hz: Some(config.tick_rate_hz as u32),
+                ..crate::link::qemu::QemuOptions::default()
+            },
         )?),
         LinkSpec::Pty => {
             let wait = crate::link::pty::wait_timeout()?;
@@ -664,7 +708,11 @@ pub fn open_run_link(
             let slot = std::sync::Arc::new(std::sync::Mutex::new(None));
             let put = std::sync::Arc::clone(&slot);
             let qemu = crate::link::qemu::QemuLink::start_wrapped(
-                &crate::link::qemu::QemuOptions { elf: None, client },
+                &crate::link::qemu::QemuOptions {
+                    elf: None,
+                    client,
+                    rate_hz: Some(config.tick_rate_hz as u32),
+                },
                 move |s| {
                     let (injector, plan) = FaultInjector::new(s);
                     *put.lock().unwrap_or_else(|p| p.into_inner()) = Some(plan);
@@ -770,7 +818,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>6}",
+        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>7} {:>7}",
         "strategy",
         "t_hor_s",
         "t_ver_s",
@@ -780,12 +828,13 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
         "sat%",
         "rms_mm",
         "fault_s",
-        "RTF"
+        "RTF",
+        "RTFcpu"
     );
     for (strategy, m) in results {
         let _ = writeln!(
             s,
-            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>6.1}",
+            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>7.1} {:>7}",
             strategy.name(),
             opt_ms(m.contact_horizontal_s),
             opt_ms(m.contact_vertical_s),
@@ -797,6 +846,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
                 .map_or("-".into(), |e| format!("{:.3}", e * 1e3)),
             opt_ms(m.fault_time_s),
             m.real_time_factor,
+            m.real_time_factor_cpu.map_or("-".into(), |r| format!("{r:.1}")),
         );
     }
     let _ = writeln!(

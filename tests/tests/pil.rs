@@ -157,7 +157,11 @@ fn injected_link_faults_are_recovered_and_counted() {
     };
     let plan_slot: Arc<Mutex<Option<Arc<Mutex<Plan>>>>> = Arc::default();
     let slot = Arc::clone(&plan_slot);
-    let mut qemu = QemuLink::start_wrapped(&QemuOptions { elf: None, client }, move |s: TcpStream| {
+    let options = QemuOptions {
+        client,
+        ..QemuOptions::default()
+    };
+    let mut qemu = QemuLink::start_wrapped(&options, move |s: TcpStream| {
         let (injector, plan) = FaultInjector::new(s);
         *slot.lock().unwrap() = Some(plan);
         injector
@@ -243,6 +247,7 @@ fn walls_run_through_qemu_matches_in_process() {
         let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         let m = v.as_object_mut().unwrap();
         m.remove("real_time_factor");
+        m.remove("real_time_factor_cpu");
         m.remove("link");
         v
     };
@@ -315,4 +320,43 @@ fn the_firmware_brakes_when_the_host_falls_silent() {
         .and_then(|w| w.parse().ok())
         .unwrap_or_else(|| panic!("{line}"));
     assert!((10_000..=11_000).contains(&us), "{line}");
+}
+
+/// The rate is a boot argument of the QEMU firmware: at 8 kHz the device
+/// reports 8000 Hz in the handshake and the run is byte-identical to the
+/// in-process one at 8 kHz.
+#[test]
+fn eight_khz_run_through_qemu_matches_in_process() {
+    let base = std::env::temp_dir().join(format!("delta-tests-pil8k-{}", std::process::id()));
+    let run = |link: LinkSpec| {
+        let out = base.join(link.to_string());
+        let spec = RunSpec {
+            strategy: Strategy::Impedance,
+            scenario: Scenario::Walls,
+            duration_s: 0.2,
+            rate_hz: 8000.0,
+            seed: 1,
+            out: out.clone(),
+            progress: false,
+            faults: Default::default(),
+        };
+        run_one(&spec, &Params::default(), &link).unwrap_or_else(|e| panic!("{link}: {e}"));
+        out
+    };
+    let (q, i) = (run(LinkSpec::Qemu), run(LinkSpec::InProcess));
+    let csv_q = std::fs::read(q.join("samples.csv")).unwrap();
+    let csv_i = std::fs::read(i.join("samples.csv")).unwrap();
+    assert_eq!(csv_q.len(), csv_i.len());
+    assert!(
+        csv_q == csv_i,
+        "samples.csv differs between QEMU and in-process at 8 kHz"
+    );
+    let report = std::fs::read_to_string(q.join("firmware_report.txt")).unwrap();
+    assert!(report.contains("rate_hz=8000"), "{report}");
+    // 0.2 s at 8 kHz: 1601 recorded ticks, all Active.
+    assert!(
+        report_field(&report, "pil: tick-active", "ticks") >= 1601,
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&base);
 }

@@ -6,10 +6,13 @@
 //! lints, the no_std cross builds, both firmware boards (the STM32 board's
 //! host-tested logic crate included), and the workspace tests (which include
 //! the processor-in-the-loop run of the firmware in QEMU and the browser tests
-//! of `host-sim view` in headless Chromium).
+//! of `host-sim view` in headless Chromium). `cargo xtask mcu-bench [--json]`
+//! measures the control tick on the emulated MCU ([`mcu_bench`]).
 
 use std::process::{Command, ExitCode};
 use std::time::Instant;
+
+mod mcu_bench;
 
 const THUMB: &str = "thumbv7em-none-eabihf";
 
@@ -200,6 +203,28 @@ fn firmware(cargo: &str, board: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The MuJoCo peer comparison (benches/benches/peer.rs), optional: it runs
+/// when the Python package `mujoco` is importable, and is skipped with a
+/// message otherwise (the test command never installs it, so it does not
+/// depend on PyPI being reachable). It checks that both simulators run the
+/// scenario and reports their accuracy and speed; it asserts nothing about
+/// speed.
+fn peer_comparison(cargo: &str) -> Result<(), String> {
+    let importable = Command::new("python3")
+        .args(["-c", "import mujoco"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !importable {
+        say("MuJoCo peer comparison skipped: the Python package `mujoco` is not installed (optional; `pip install mujoco` to include it)");
+        return Ok(());
+    }
+    say("MuJoCo peer comparison (quick): cargo bench -p delta-benches --bench peer -- --quick");
+    run(
+        cargo,
+        &["bench", "-p", "delta-benches", "--bench", "peer", "--", "--quick"],
+    )
+}
+
 fn test() -> Result<(), String> {
     let cargo = cargo();
     let start = Instant::now();
@@ -244,6 +269,7 @@ fn test() -> Result<(), String> {
     firmware(&cargo, "qemu")?;
     say("workspace tests (cargo test), including processor-in-the-loop under QEMU and headless Chromium");
     run(&cargo, &["test", "--workspace"])?;
+    peer_comparison(&cargo)?;
     say(&format!(
         "all checks passed in {:.0} s",
         start.elapsed().as_secs_f64()
@@ -255,9 +281,11 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
+        Some("mcu-bench") => mcu_bench::run(&args[1..]),
         _ => {
             eprintln!(
-                "usage: cargo xtask test    # fmt, clippy, no_std builds, firmware, tests incl. QEMU (what CI runs)"
+                "usage: cargo xtask test    # fmt, clippy, no_std builds, firmware, tests incl. QEMU (what CI runs)\n       \
+                 cargo xtask mcu-bench [--json] [--duration S] [--rate-hz N]    # tick cost per strategy on the emulated Cortex-M4F, sizes"
             );
             return ExitCode::from(2);
         }

@@ -44,6 +44,7 @@ use crate::limits::Monitor;
 
 /// A tick more than this many periods after the last one follows a gap.
 const GAP_PERIODS: u64 = 4;
+use crate::stages::{NoClock, Stage, StageClock};
 
 /// Phase of the homing procedure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -799,6 +800,12 @@ impl App {
     /// telemetry. Bounded time (closed-form kinematics, no loops beyond the
     /// three joints); never panics.
     pub fn tick(&mut self, now_us: u64, frame: &SensorFrame) -> Outputs {
+        self.tick_staged(now_us, frame, &mut NoClock)
+    }
+
+    /// [`App::tick`], reporting the end of each [`Stage`] to `clock`
+    /// (per-stage timing on a board).
+    pub fn tick_staged<C: StageClock>(&mut self, now_us: u64, frame: &SensorFrame, clock: &mut C) -> Outputs {
         let period = self.config.period_us();
         let elapsed_us = self.last_now_us.map(|last| now_us.saturating_sub(last));
         self.last_now_us = Some(now_us);
@@ -827,6 +834,7 @@ impl App {
             self.heartbeat_pending = false;
         }
         let est = self.estimator.update(frame, self.homed);
+        clock.stage_done(Stage::Estimation);
         let m = est.measurement;
         let limits = self.config.limits;
         let period_s = self.config.period_s();
@@ -872,6 +880,7 @@ impl App {
                 Step::zero(&m)
             }
         };
+        clock.stage_done(Stage::Law);
         let faulted = matches!(self.mode, Mode::Fault(_));
         let voltage = if faulted {
             Vector3::zeros()
@@ -909,6 +918,7 @@ impl App {
             faults_total: self.faults_total,
         };
         self.seq = self.seq.wrapping_add(1);
+        clock.stage_done(Stage::Output);
         Outputs { actuation, telemetry }
     }
 

@@ -29,6 +29,7 @@ pub mod estimator;
 pub mod hal;
 pub mod limits;
 pub mod session;
+pub mod stages;
 
 pub use app::{App, CommandError, FaultKind, HomingPhase, Outputs, Pending, Planner, State};
 pub use config::{Config, ConfigError, HomingConfig, HomingMode, OverrunDetection};

@@ -26,6 +26,7 @@ use delta_proto::{
 
 use crate::app::App;
 use crate::config::{Config, ConfigError};
+use crate::stages::{Stage, StageClock};
 use delta_proto::StateId;
 
 /// Firmware version reported in `HelloReply` (this crate's version).
@@ -61,6 +62,18 @@ pub trait Port {
     fn tick_started(&mut self) {}
     /// Called right after [`App::tick`] with the state after it.
     fn tick_done(&mut self, _state: StateId) {}
+    /// Called at the end of each [`Stage`] of the tick (per-stage timing).
+    fn stage_done(&mut self, _stage: Stage) {}
+}
+
+/// A [`Port`] as the tick's [`StageClock`].
+struct PortClock<'a, P: Port>(&'a mut P);
+
+impl<P: Port> StageClock for PortClock<'_, P> {
+    #[inline(always)]
+    fn stage_done(&mut self, stage: Stage) {
+        self.0.stage_done(stage);
+    }
 }
 
 /// Counters of a [`Session`].
@@ -235,11 +248,8 @@ impl Session {
     /// tells the host: `Fault { LinkLost }` and a braking `Actuation` for the
     /// last tick. Returns true when it fired (once per silence).
     pub fn link_idle<P: Port>(&mut self, idle_us: u64, port: &mut P) -> bool {
-        let config = self.app.config();
-        let timeout_us = u64::from(config.watchdog_timeout_ms) * 1000;
-        let armed =
-            config.require_heartbeat && timeout_us > 0 && matches!(self.app.state(), crate::State::Active(_));
-        if self.watchdog_fired || !armed || idle_us <= timeout_us {
+        let timeout_us = u64::from(self.app.config().watchdog_timeout_ms) * 1000;
+        if self.watchdog_fired || !self.link_watchdog_armed() || idle_us <= timeout_us {
             return false;
         }
         self.watchdog_fired = true;
@@ -255,6 +265,16 @@ impl Session {
             },
         );
         true
+    }
+
+    /// Whether [`Session::link_idle`] can fire: the link watchdog is on
+    /// with a timeout and the app is Active. A board that sleeps between
+    /// bytes polls while this holds.
+    pub fn link_watchdog_armed(&self) -> bool {
+        let config = self.app.config();
+        config.require_heartbeat
+            && config.watchdog_timeout_ms > 0
+            && matches!(self.app.state(), crate::State::Active(_))
     }
 
     /// Feeds one byte from the host; replies go to `port`.
@@ -344,7 +364,7 @@ impl Session {
     fn tick<P: Port>(&mut self, seq: u32, frame: &delta_proto::SensorFrame, port: &mut P) {
         let now_us = u64::from(seq).saturating_mul(self.period_us);
         port.tick_started();
-        let out = self.app.tick(now_us, frame);
+        let out = self.app.tick_staged(now_us, frame, &mut PortClock(port));
         port.tick_done(out.telemetry.state);
         self.stats.ticks = self.stats.ticks.saturating_add(1);
         self.last_seq = Some(seq);

@@ -170,11 +170,12 @@ impl<T: Real> DeviceSpec<T> {
             // NaN (neither comparison holds).
             return 0;
         };
-        // An integer within ±full scale (≤ i16::MAX) once truncated and
-        // limited, so exact as f32 and i16 (max/min: no NaN left here).
-        let limited = rounded.trunc().max(-full).min(full);
-        let as_f32: f32 = delta_core::nalgebra::try_convert(limited).unwrap_or(0.0);
-        as_f32 as i16
+        // `as` truncates, saturates, NaN → 0 (in T's precision: no f64 on
+        // the MCU); max/min, not `clamp` (no panic path).
+        let full_counts = i32::from(self.duty_full_scale);
+        let r = rounded.truncate_i32().max(-full_counts).min(full_counts);
+        // |r| ≤ full scale ≤ i16::MAX.
+        r as i16
     }
 
     /// The voltage of a signed duty (clamped to ±full scale), V.
