@@ -163,6 +163,12 @@ fn check_telemetry(t: &Telemetry) -> Result<(), String> {
             ));
         }
     }
+    if !t.passivity_dissipated_j.is_finite() {
+        return Err(format!(
+            "the device sent telemetry of tick {} with passivity_dissipated_j = {}",
+            t.seq, t.passivity_dissipated_j
+        ));
+    }
     Ok(())
 }
 
@@ -567,6 +573,7 @@ mod tests {
             fault_flags: 0,
             overruns: 0,
             faults_total: 0,
+            passivity_dissipated_j: 0.0,
         };
         assert!(check_telemetry(&t).is_ok());
         t.x_m[1] = f32::NAN;

@@ -6,6 +6,8 @@
 
 use std::fmt::Write as _;
 
+use delta_core::kinematics::inverse_kinematics;
+use delta_core::Geometry;
 use delta_proto::StateId;
 use serde_json::{json, Value};
 
@@ -34,6 +36,13 @@ pub struct Sample {
     pub theta_rad: [f64; 3],
     /// The controller's state (written by [`StateId::name`]).
     pub state: StateId,
+    /// True force at the handle (the plant's ideal force-sensor reading
+    /// k_s (q_s − x) before the ADC, what the hand feels), N. Not in
+    /// `samples.csv`; the ripple metric's signal.
+    pub force_handle_n: [f64; 3],
+    /// Energy the device's passivity controller has dissipated since the
+    /// law was enabled, J (the device's f32). Not in `samples.csv`.
+    pub passivity_dissipated_j: f32,
 }
 
 /// Header of `samples.csv`.
@@ -101,6 +110,52 @@ pub struct Walls {
     pub vertical_y_m: f64,
 }
 
+/// Where a position reference is physical: the platform can reach it with
+/// every actuated joint inside the mechanical stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceWorkspace {
+    /// The mechanism's geometry.
+    pub geometry: Geometry<f64>,
+    /// Lower mechanical stop of every actuated joint, rad.
+    pub lower_stop_rad: f64,
+    /// Upper mechanical stop, rad.
+    pub upper_stop_rad: f64,
+}
+
+impl ReferenceWorkspace {
+    /// Whether `x_m` has an inverse kinematics solution with θ within the
+    /// stops.
+    pub fn contains(&self, x_m: &[f64; 3]) -> bool {
+        let x = delta_core::nalgebra::Vector3::from(*x_m);
+        inverse_kinematics(&self.geometry, &x).is_ok_and(|theta| {
+            theta
+                .iter()
+                .all(|&q| (self.lower_stop_rad..=self.upper_stop_rad).contains(&q))
+        })
+    }
+}
+
+/// What the metrics of a run need to know besides its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunContext {
+    /// The scenario's walls.
+    pub walls: Walls,
+    /// Where references are physical.
+    pub workspace: ReferenceWorkspace,
+    /// Supply voltage (the saturation level), V.
+    pub supply_v: f64,
+    /// Whether the strategy imposes a position reference (so that the
+    /// tracking error means something).
+    pub has_position_reference: bool,
+}
+
+/// Cut-off of the ripple metric's high-pass filter, Hz.
+pub const RIPPLE_CUTOFF_HZ: f64 = 50.0;
+
+/// Samples after each change of the contact state left out of the ripple
+/// metric, s (one period of the 50 Hz cut-off: the impact transient).
+pub const RIPPLE_SETTLE_S: f64 = 0.02;
+
 /// Everything `summary.json` reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
@@ -130,21 +185,86 @@ pub struct Summary {
     /// First time the controller was in the `fault` state, s (`None`: never).
     /// Contact, voltage and tracking metrics cover the ticks before it only.
     pub fault_time_s: Option<f64>,
+    /// RMS of the handle force above [`RIPPLE_CUTOFF_HZ`] (second-order
+    /// Butterworth high-pass, each axis, the vector's norm) over the ticks
+    /// in contact with a wall, leaving out [`RIPPLE_SETTLE_S`] after each
+    /// change of the contact state, N (`None`: never in steady contact).
+    pub force_ripple_n_rms: Option<f64>,
+    /// Time the position reference spent outside the
+    /// [`ReferenceWorkspace`], s.
+    pub reference_out_of_workspace_s: f64,
+    /// Energy the passivity controller dissipated over the run, J.
+    pub passivity_dissipated_j: f64,
 }
 
 /// Averaging window of `steady_contact_force_n`, s.
 pub const STEADY_WINDOW_S: f64 = 0.2;
 
+/// Second-order Butterworth high-pass at `cutoff_hz` (bilinear transform,
+/// pre-warped) of `x` sampled every `dt_s`, started in steady state at the
+/// first value. Offline.
+pub fn high_pass(x: &[f64], dt_s: f64, cutoff_hz: f64) -> Vec<f64> {
+    if x.is_empty() || !(dt_s > 0.0) {
+        return vec![0.0; x.len()];
+    }
+    let k = (std::f64::consts::PI * cutoff_hz * dt_s).tan();
+    let q = std::f64::consts::FRAC_1_SQRT_2;
+    let norm = 1.0 / (1.0 + k / q + k * k);
+    let (b0, b1, b2) = (norm, -2.0 * norm, norm);
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - k / q + k * k) * norm;
+    let x0 = x[0];
+    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+    x.iter()
+        .map(|&v| {
+            let u = v - x0;
+            let y = b0 * u + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            (x2, x1, y2, y1) = (x1, u, y1, y);
+            y
+        })
+        .collect()
+}
+
+/// [`Summary::force_ripple_n_rms`] of `samples` (the ticks before a fault).
+fn force_ripple(samples: &[&Sample], walls: &Walls) -> Option<f64> {
+    if samples.len() < 2 {
+        return None;
+    }
+    let dt = samples[1].t_s - samples[0].t_s;
+    let hp: Vec<Vec<f64>> = (0..3)
+        .map(|k| {
+            let x: Vec<f64> = samples.iter().map(|s| s.force_handle_n[k]).collect();
+            high_pass(&x, dt, RIPPLE_CUTOFF_HZ)
+        })
+        .collect();
+    let mut since_change = f64::NEG_INFINITY;
+    let mut last_case = None;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (i, s) in samples.iter().enumerate() {
+        let case = (s.x_m[2] <= walls.horizontal_z_m, s.x_m[1] >= walls.vertical_y_m);
+        if last_case != Some(case) {
+            since_change = s.t_s;
+            last_case = Some(case);
+        }
+        if (case.0 || case.1) && s.t_s - since_change >= RIPPLE_SETTLE_S {
+            sum += (0..3).map(|k| hp[k][i].powi(2)).sum::<f64>();
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
 /// Computes the metrics of a run.
 pub fn summarise(
     strategy: &str,
     samples: &[Sample],
-    walls: &Walls,
-    supply_v: f64,
-    has_position_reference: bool,
+    context: &RunContext,
     simulated_s: f64,
     wall_time_s: f64,
 ) -> Summary {
+    let walls = &context.walls;
+    let supply_v = context.supply_v;
+    let has_position_reference = context.has_position_reference;
     let mut contact_h = None;
     let mut contact_v = None;
     let (mut pen_h, mut pen_v) = (0.0f64, 0.0f64);
@@ -193,6 +313,15 @@ pub fn summarise(
             / tail.len() as f64
     };
     let n = active.len().max(1) as f64;
+    let period_s = if samples.len() > 1 {
+        samples[1].t_s - samples[0].t_s
+    } else {
+        0.0
+    };
+    let outside = active
+        .iter()
+        .filter(|s| !context.workspace.contains(&s.x_ref_m.map(f64::from)))
+        .count();
     Summary {
         strategy: strategy.to_string(),
         contact_horizontal_s: contact_h,
@@ -210,6 +339,11 @@ pub fn summarise(
         },
         duration_s,
         fault_time_s,
+        force_ripple_n_rms: force_ripple(&active, walls),
+        reference_out_of_workspace_s: outside as f64 * period_s,
+        passivity_dissipated_j: samples
+            .last()
+            .map_or(0.0, |s| f64::from(s.passivity_dissipated_j)),
     }
 }
 
@@ -227,6 +361,9 @@ impl Summary {
             "rms_tracking_error_m": self.rms_tracking_error_m,
             "real_time_factor": if self.real_time_factor.is_finite() { json!(self.real_time_factor) } else { Value::Null },
             "fault_time_s": self.fault_time_s,
+            "force_ripple_n_rms": self.force_ripple_n_rms,
+            "reference_out_of_workspace_s": self.reference_out_of_workspace_s,
+            "passivity_dissipated_j": self.passivity_dissipated_j,
         })
     }
 }
@@ -247,22 +384,36 @@ mod tests {
             voltage_v: [u, 0.0, 0.0],
             theta_rad: [1.0; 3],
             state: StateId::Active,
+            force_handle_n: [0.0, 0.0, 0.7],
+            passivity_dissipated_j: 0.0,
+        }
+    }
+
+    fn context(has_position_reference: bool) -> RunContext {
+        RunContext {
+            walls: Walls {
+                horizontal_z_m: 0.086,
+                vertical_y_m: 0.01,
+            },
+            workspace: ReferenceWorkspace {
+                geometry: Geometry::default(),
+                lower_stop_rad: 0.0,
+                upper_stop_rad: 1.45,
+            },
+            supply_v: 12.0,
+            has_position_reference,
         }
     }
 
     #[test]
     fn metrics_of_a_simple_run() {
-        let walls = Walls {
-            horizontal_z_m: 0.086,
-            vertical_y_m: 0.01,
-        };
         let s = vec![
             sample(0.0, 0.091, 0.0, 1.0),
             sample(0.1, 0.0859, 0.0, 12.0),
             sample(0.2, 0.0858, 0.011, 3.0),
             sample(0.3, 0.0859, 0.0105, 2.0),
         ];
-        let m = summarise("impedance", &s, &walls, 12.0, true, 0.3, 0.15);
+        let m = summarise("impedance", &s, &context(true), 0.3, 0.15);
         assert_eq!(m.contact_horizontal_s, Some(0.1));
         assert_eq!(m.contact_vertical_s, Some(0.2));
         assert!((m.max_penetration_horizontal_m - 0.0002).abs() < 1e-12);
@@ -275,9 +426,66 @@ mod tests {
         assert_eq!(m.steady_contact_force_n, f64::from(0.7f32));
         let j = m.to_json();
         assert_eq!(j["contact_time_s"]["horizontal"], json!(0.1));
-        let none = summarise("force", &s[..1], &walls, 12.0, false, 0.0, 0.0);
+        let none = summarise("force", &s[..1], &context(false), 0.0, 0.0);
         assert_eq!(none.to_json()["contact_time_s"]["vertical"], Value::Null);
         assert_eq!(none.to_json()["rms_tracking_error_m"], Value::Null);
+    }
+
+    #[test]
+    fn ripple_is_the_rms_above_50_hz_in_steady_contact() {
+        let dt = 1e-3;
+        let c = context(false);
+        let run = |amp_n: f64, freq_hz: f64, z: f64| {
+            let s: Vec<Sample> = (0..2000)
+                .map(|k| {
+                    let t = k as f64 * dt;
+                    let mut x = sample(t, z, 0.0, 0.0);
+                    x.force_handle_n[2] = 0.7 + amp_n * (std::f64::consts::TAU * freq_hz * t).sin();
+                    x
+                })
+                .collect();
+            summarise("impedance", &s, &c, 2.0, 1.0).force_ripple_n_rms
+        };
+        // 200 Hz, 0.1 N amplitude: 0.1/√2 (the filter passes it at -0.3 dB).
+        let r = run(0.1, 200.0, 0.085).unwrap();
+        assert!((r - 0.1 / 2f64.sqrt()).abs() < 0.004, "{r}");
+        // 5 Hz is not ripple; a constant force neither.
+        assert!(run(0.1, 5.0, 0.085).unwrap() < 0.002);
+        assert!(run(0.0, 5.0, 0.085).unwrap() < 1e-12);
+        // Never in contact: no ripple to report.
+        assert_eq!(run(0.1, 200.0, 0.09), None);
+    }
+
+    #[test]
+    fn references_outside_the_reachable_workspace_are_timed() {
+        let mut s: Vec<Sample> = (0..10).map(|k| sample(k as f64 * 1e-3, 0.09, 0.0, 0.0)).collect();
+        for x in &mut s[6..] {
+            x.x_ref_m = [0.7, 0.0, 0.09];
+        }
+        let m = summarise("admittance", &s, &context(true), 0.01, 1.0);
+        assert!((m.reference_out_of_workspace_s - 4e-3).abs() < 1e-12);
+        assert_eq!(
+            m.to_json()["reference_out_of_workspace_s"],
+            json!(m.reference_out_of_workspace_s)
+        );
+    }
+
+    #[test]
+    fn the_virtual_mass_workspace_box_is_inside_the_reference_workspace() {
+        let ws = context(true).workspace;
+        let vm = delta_core::environment::VirtualMassParams::<f64>::default();
+        let [bx, by, bz] = vm.workspace;
+        for x in [bx.lower_m.unwrap(), bx.upper_m.unwrap()] {
+            for y in [by.lower_m.unwrap(), by.upper_m.unwrap()] {
+                for z in [bz.lower_m.unwrap(), bz.upper_m.unwrap()] {
+                    // A reference pressed 1 mm into the box wall is still inside.
+                    for d in [0.0, 0.001] {
+                        let p = [x + d * x.signum(), y + d * y.signum(), z + d * (z - 0.1).signum()];
+                        assert!(ws.contains(&p), "{p:?}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -29,7 +29,7 @@ use delta_sim::{CircleWithStrokes, PlantSim, ScriptedPush, SimConfig, Truth, Use
 use crate::error::{HostError, Result};
 use crate::link::{DeviceLink, InProcess, LinkSpec};
 use crate::params::Params;
-use crate::record::{self, Sample, Summary, Walls};
+use crate::record::{self, ReferenceWorkspace, RunContext, Sample, Summary, Walls};
 
 /// The scenarios (`--scenario`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -245,6 +245,8 @@ pub fn simulate(
                     voltage_v: [0.0; 3],
                     theta_rad: truth.theta_rad.into(),
                     state,
+                    force_handle_n: truth.measured_force_n.into(),
+                    passivity_dissipated_j: t.passivity_dissipated_j,
                 });
                 if spec.progress {
                     let pct = (100 * k / total_ticks.max(1)) as u32;
@@ -275,17 +277,11 @@ pub fn simulate(
     if spec.progress {
         eprintln!();
     }
-    let walls = Walls {
-        horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
-        vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
-    };
     let homing_s = activated_at.map_or(0.0, |k| k as f64 * period_s);
     let summary = record::summarise(
         spec.strategy.name(),
         &samples,
-        &walls,
-        supply_v,
-        has_position_reference(spec.strategy),
+        &run_context(params, spec.strategy, supply_v),
         tick as f64 * period_s,
         started.elapsed().as_secs_f64(),
     );
@@ -294,6 +290,25 @@ pub fn simulate(
         samples,
         homing_s,
     })
+}
+
+/// What the metrics of a run of `strategy` with `params` need: the walls of
+/// the scenario, the reachable workspace within the stops, the supply.
+pub fn run_context(params: &Params, strategy: Strategy, supply_v: f64) -> RunContext {
+    let spec = params.device_spec();
+    RunContext {
+        walls: Walls {
+            horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
+            vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
+        },
+        workspace: ReferenceWorkspace {
+            geometry: params.model().geometry,
+            lower_stop_rad: spec.lower_stop_rad,
+            upper_stop_rad: spec.upper_stop_rad,
+        },
+        supply_v,
+        has_position_reference: has_position_reference(strategy),
+    }
 }
 
 /// Writes `samples.csv`, `summary.json`, the plots and `index.html` (the
@@ -405,7 +420,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>6}",
+        "{:<15} {:>7} {:>7} {:>8} {:>8} {:>7} {:>6} {:>8} {:>8} {:>9} {:>7} {:>5}",
         "strategy",
         "t_hor_s",
         "t_ver_s",
@@ -414,13 +429,15 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
         "max|U|V",
         "sat%",
         "rms_mm",
+        "ripple_N",
+        "ref_out_s",
         "fault_s",
         "RTF"
     );
     for (strategy, m) in results {
         let _ = writeln!(
             s,
-            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>6.1}",
+            "{:<15} {:>7} {:>7} {:>8.3} {:>8.3} {:>7.2} {:>6.2} {:>8} {:>8} {:>9.3} {:>7} {:>5.1}",
             strategy.name(),
             opt_ms(m.contact_horizontal_s),
             opt_ms(m.contact_vertical_s),
@@ -430,6 +447,8 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
             m.saturated_time_fraction * 100.0,
             m.rms_tracking_error_m
                 .map_or("-".into(), |e| format!("{:.3}", e * 1e3)),
+            m.force_ripple_n_rms.map_or("-".into(), |r| format!("{r:.4}")),
+            m.reference_out_of_workspace_s,
             opt_ms(m.fault_time_s),
             m.real_time_factor,
         );

@@ -355,6 +355,7 @@ struct Step {
     voltage_v: Vector3<f32>,
     reference_x_m: Vector3<f32>,
     reference_force_n: Vector3<f32>,
+    passivity_dissipated_j: f32,
 }
 
 impl Step {
@@ -367,6 +368,7 @@ impl Step {
             voltage_v,
             reference_x_m: m.configuration.x_m,
             reference_force_n: Vector3::zeros(),
+            passivity_dissipated_j: 0.0,
         }
     }
 }
@@ -841,6 +843,7 @@ impl App {
             fault_flags: self.fault_flags,
             overruns: self.overruns,
             faults_total: self.faults_total,
+            passivity_dissipated_j: step.passivity_dissipated_j,
         };
         self.seq = self.seq.wrapping_add(1);
         Outputs { actuation, telemetry }
@@ -954,6 +957,7 @@ impl App {
             voltage_v: u,
             reference_x_m: cmd.reference_x_m,
             reference_force_n: Vector3::zeros(),
+            passivity_dissipated_j: 0.0,
         })
     }
 
@@ -976,6 +980,7 @@ impl App {
             voltage_v: cmd.voltage_v,
             reference_x_m: cmd.reference_x_m,
             reference_force_n: cmd.reference_force_n,
+            passivity_dissipated_j: cmd.passivity_dissipated_j,
         })
     }
 }

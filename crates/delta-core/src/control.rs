@@ -42,6 +42,7 @@ use crate::filters::{Discretisation, FilterError, FirstOrder, LeadLag, PerAxis};
 use crate::jacobian::jacobian;
 use crate::kinematics::{forward_kinematics_roots, inverse_kinematics};
 use crate::motor::MotorParams;
+use crate::passivity::{PassivityController, PassivityParams};
 use crate::plant::Plant;
 use crate::real;
 use crate::sensor::SensorParams;
@@ -113,6 +114,9 @@ pub struct Command<T: Real> {
     /// E: task-space effort before the Jᵀ mapping, V (zero for the
     /// joint-space laws).
     pub effort_v: Vector3<T>,
+    /// Energy the passivity controller has dissipated since the law was
+    /// built or reset, J (zero without it, [`ControlParams::passivity`]).
+    pub passivity_dissipated_j: T,
 }
 
 /// Why a control tick (or a controller's construction) failed. On an error
@@ -403,6 +407,10 @@ pub struct ControlParams<T: Real> {
     pub computed_torque: ComputedTorqueParams<T>,
     /// [`Strategy::PdGravity`].
     pub pd_gravity: PdGravityParams<T>,
+    /// The time-domain passivity observer and controller on the port of
+    /// every environment rendering (impedance walls, admittance and modal
+    /// virtual mass, force reference); off by default.
+    pub passivity: PassivityParams<T>,
 }
 
 /// [`ImpedanceController`]: the rendered environment.
@@ -457,6 +465,11 @@ pub struct ForceParams<T: Real> {
     pub virtual_mass: VirtualMassParams<T>,
     /// Force compensators (X, Y, Z), (7.3.4)-(7.3.7): G = 220 V/N.
     pub compensators: [LeadLag<T>; 3],
+    /// Share of the motors' stall torque α·supply (per joint, after
+    /// gravity's) the force reference may ask for (0.9; not in the
+    /// dissertation, whose F_ref reached 30 N at contact, more than the
+    /// motors can give).
+    pub max_force_fraction: T,
 }
 
 /// [`ModalController`]: the virtual mass and the pole placement of 7.4.
@@ -531,6 +544,7 @@ impl<T: Real> Default for ControlParams<T> {
             modal: ModalParams::default(),
             computed_torque: ComputedTorqueParams::default(),
             pd_gravity: PdGravityParams::default(),
+            passivity: PassivityParams::default(),
         }
     }
 }
@@ -543,28 +557,59 @@ impl<T: Real> Default for ImpedanceParams<T> {
     }
 }
 
+/// m_v of the admittance and modal strategies, kg (0.2; the dissertation's
+/// 0.05 kg makes the admittance loop unstable with a hand holding the
+/// handle: the light mass turns the grip spring's force into reference
+/// accelerations faster than the position loop follows).
+pub const ADMITTANCE_VIRTUAL_MASS_KG: f64 = 0.2;
+
 impl<T: Real> Default for AdmittanceParams<T> {
+    /// Section 7.2's compensators; its virtual mass with m_v =
+    /// [`ADMITTANCE_VIRTUAL_MASS_KG`] and our free-motion damping and
+    /// workspace box ([`VirtualMassParams::default`]).
     fn default() -> Self {
         Self {
-            virtual_mass: VirtualMassParams::dissertation(),
+            virtual_mass: VirtualMassParams {
+                mass_kg: real(ADMITTANCE_VIRTUAL_MASS_KG),
+                ..VirtualMassParams::dissertation()
+            },
             compensators: LeadLag::position_compensators(),
         }
     }
 }
 
 impl<T: Real> Default for ForceParams<T> {
+    /// Section 7.3's reference with a wall the loop can render on the
+    /// encoder quantum and a proportional force loop (ours, see the README):
+    ///
+    /// * K_v = 2500 N/m (the effective stiffness of section 7.1's impedance
+    ///   wall, α · 8·10⁴ V/m = 2537 N/m) instead of 80 000 N/m, whose
+    ///   15 µm encoder quantum is a 1.2 N step of F_ref; b_v = 10 N·s/m
+    ///   instead of 100 (the filtered velocity of one count is 3 mm/s:
+    ///   0.3 N at 100 N·s/m);
+    /// * the compensators keep section 7.3's G = 220 V/N but drop the lead
+    ///   (τ_p = τ_z): its high-frequency gain G τ_z/τ_p = 1467 V/N turns
+    ///   each 0.01 N count of the force ADC into 14.7 V, the ±12 V chatter.
     fn default() -> Self {
+        let p = |tz: f64| LeadLag::from_time_constants(real(220.0), real(tz), real(tz));
         Self {
-            virtual_mass: VirtualMassParams::dissertation(),
-            compensators: LeadLag::force_compensators(),
+            virtual_mass: VirtualMassParams {
+                stiffness_n_per_m: real(2500.0),
+                damping_n_s_per_m: real(10.0),
+                ..VirtualMassParams::dissertation()
+            },
+            compensators: [p(0.002), p(0.002), p(0.0018)],
+            max_force_fraction: real(0.9),
         }
     }
 }
 
 impl<T: Real> Default for ModalParams<T> {
+    /// Section 7.4's poles and operating point; the admittance strategy's
+    /// virtual mass (m_v = [`ADMITTANCE_VIRTUAL_MASS_KG`]).
     fn default() -> Self {
         Self {
-            virtual_mass: VirtualMassParams::dissertation(),
+            virtual_mass: AdmittanceParams::default().virtual_mass,
             poles_rad_per_s: [real(-80.0), real(-60.0)],
             operating_point_m: Vector3::new(T::zero(), T::zero(), real(0.091)),
         }
@@ -635,12 +680,40 @@ impl<T: Real> ControlParams<T> {
             validate::negative("poles_rad_per_s", p)?;
         }
         validate::finite3("operating_point_m", &self.modal.operating_point_m)?;
+        self.passivity.validate()?;
+        validate::positive("force.max_force_fraction", self.force.max_force_fraction)?;
         Ok(())
     }
 }
 
 fn finite3<T: Real>(v: &Vector3<T>) -> bool {
     v.iter().all(|c| c.is_finite())
+}
+
+/// The force that drives a virtual mass this tick: the measured F_m, minus
+/// the passivity controller's damper on the mass's velocity (admittance
+/// port: the observer pairs F_m with the platform's displacement) while the
+/// platform or the reference is on a wall.
+fn admittance_port<T: Real>(
+    pc: &mut PassivityController<T>,
+    output: &OutputStage<T>,
+    mass: &VirtualMass<T>,
+    m: &Measurement<T>,
+    dt_s: T,
+) -> Vector3<T> {
+    if !pc.enabled() {
+        return m.force_n;
+    }
+    output.observe(pc, m, dt_s);
+    let p = mass.params();
+    let in_contact = p.contacts(&m.configuration.x_m).iter().any(Option::is_some)
+        || p.workspace_contacts(&mass.position_m())
+            .iter()
+            .any(Option::is_some);
+    let v = mass.velocity_m_per_s();
+    let alpha = pc.damping(&v, in_contact, dt_s);
+    pc.hold(&m.force_n);
+    m.force_n - v * alpha
 }
 
 fn check_tick<T: Real>(m: &Measurement<T>, dt_s: T) -> Result<(), ControlError> {
@@ -683,6 +756,66 @@ impl<T: Real> OutputStage<T> {
         Ok(u)
     }
 
+    /// U = Jᵀ E + G/α with the gravity torques `gravity_nm` already
+    /// computed (zero when the compensation is off), V.
+    fn task_voltage_with(
+        &self,
+        m: &Measurement<T>,
+        effort_v: &Vector3<T>,
+        gravity_nm: &Vector3<T>,
+    ) -> Vector3<T> {
+        m.configuration.jacobian.transpose() * effort_v + gravity_nm / self.motor.alpha_nm_per_v()
+    }
+
+    /// G(θ) when the compensation is on, else zero, N·m.
+    fn gravity_nm(&self, m: &Measurement<T>) -> Result<Vector3<T>, ControlError> {
+        Ok(if self.gravity_compensation {
+            self.model.gravity_at(&m.configuration)?
+        } else {
+            Vector3::zeros()
+        })
+    }
+
+    /// The passivity observer's update for this tick: the platform position
+    /// and the device's joint damping β (credited when so configured).
+    fn observe(&self, pc: &mut PassivityController<T>, m: &Measurement<T>, dt_s: T) {
+        pc.observe(
+            &m.configuration.x_m,
+            &m.configuration.theta_rad,
+            self.motor.beta_nm_s_per_rad(),
+            dt_s,
+        );
+    }
+
+    /// The largest share s ∈ [0, 1] of the platform force `force_n` (N) the
+    /// motors can deliver at this configuration: |(Jᵀ s F)_i| + |G_i| ≤
+    /// `fraction` · α · supply on every joint. Control tick.
+    fn deliverable_share(
+        &self,
+        m: &Measurement<T>,
+        force_n: &Vector3<T>,
+        gravity_nm: &Vector3<T>,
+        fraction: T,
+    ) -> T {
+        let tau = m.configuration.jacobian.transpose() * force_n;
+        let limit = fraction * self.motor.alpha_nm_per_v() * self.motor.supply_v;
+        let mut share = T::one();
+        for i in 0..3 {
+            let need = tau[i].abs();
+            let mut avail = limit - gravity_nm[i].abs();
+            if avail < T::zero() {
+                avail = T::zero();
+            }
+            if need > avail && need > T::zero() {
+                let s = avail / need;
+                if s < share {
+                    share = s;
+                }
+            }
+        }
+        share
+    }
+
     /// U = τ/α, V.
     fn torque_voltage(&self, tau_nm: &Vector3<T>) -> Vector3<T> {
         tau_nm / self.motor.alpha_nm_per_v()
@@ -703,11 +836,14 @@ impl<T: Real> OutputStage<T> {
 /// Impedance control (5.1.4)-(5.1.8), (7.1.1)-(7.1.3): E = effort of the
 /// [`WallScene`] at the measured (x, ẋ) (zero in free space, K d − C ẋ·n̂
 /// along the wall normal in contact, so it pushes out of the wall),
-/// U = Jᵀ E + G(θ)/α.
+/// U = Jᵀ E + G(θ)/α. With [`ControlParams::passivity`] the rendered force
+/// α E passes through the [`PassivityController`] (impedance port: the
+/// damper −α_pc ẋ while in contact and the observed energy is negative).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImpedanceController<T: Real> {
     output: OutputStage<T>,
     walls: WallScene<T>,
+    passivity: PassivityController<T>,
 }
 
 impl<T: Real> ImpedanceController<T> {
@@ -721,6 +857,7 @@ impl<T: Real> ImpedanceController<T> {
         Ok(Self {
             output: OutputStage::new(model, motor, params)?,
             walls: params.impedance.walls,
+            passivity: PassivityController::new(params.passivity),
         })
     }
 }
@@ -728,17 +865,31 @@ impl<T: Real> ImpedanceController<T> {
 impl<T: Real> Controller<T> for ImpedanceController<T> {
     fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
         check_tick(m, dt_s)?;
-        let e = self.walls.evaluate(&m.configuration.x_m, &m.x_dot_m_per_s).effort;
+        let r = self.walls.evaluate(&m.configuration.x_m, &m.x_dot_m_per_s);
+        let mut e = r.effort;
+        if self.passivity.enabled() {
+            // The effort E (V) renders the force F = α E on the platform
+            // (U = Jᵀ E, τ = α U = Jᵀ (α E)).
+            let alpha = self.output.motor.alpha_nm_per_v();
+            self.output.observe(&mut self.passivity, m, dt_s);
+            let f = self
+                .passivity
+                .render(&(e * alpha), &m.x_dot_m_per_s, r.any_contact(), dt_s);
+            e = f / alpha;
+        }
         let u = self.output.task_voltage(m, &e)?;
         Ok(Command {
             voltage_v: self.output.finish(u)?,
             reference_x_m: m.configuration.x_m,
             reference_force_n: Vector3::zeros(),
             effort_v: e,
+            passivity_dissipated_j: self.passivity.dissipated_j(),
         })
     }
 
-    fn reset(&mut self) {}
+    fn reset(&mut self) {
+        self.passivity.reset();
+    }
 }
 
 /// Admittance control (5.2, 7.2, Figure 37): the measured force drives the
@@ -750,11 +901,19 @@ impl<T: Real> Controller<T> for ImpedanceController<T> {
 ///
 /// On the first tick after construction or [`Controller::reset`] the virtual
 /// mass is placed at rest at the measured x and then advanced by `dt_s`.
+///
+/// The reference stays physical: the virtual mass has the free-motion
+/// damping [`VirtualMassParams::free_damping_n_s_per_m`] (bounded drift
+/// under an unopposed force) and lives inside the workspace box
+/// [`VirtualMassParams::workspace`]. With [`ControlParams::passivity`] the
+/// passivity controller (admittance port: measured force F_m, platform
+/// displacement) adds a damper −α_pc ẋ_ref to the force on the mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdmittanceController<T: Real> {
     output: OutputStage<T>,
     mass: VirtualMass<T>,
     compensators: PerAxis<FirstOrder<T>>,
+    passivity: PassivityController<T>,
     started: bool,
 }
 
@@ -774,6 +933,7 @@ impl<T: Real> AdmittanceController<T> {
                 params.sample_rate_hz,
                 Discretisation::Tustin,
             )?,
+            passivity: PassivityController::new(params.passivity),
             started: false,
         })
     }
@@ -791,7 +951,8 @@ impl<T: Real> Controller<T> for AdmittanceController<T> {
             self.mass.set_state(m.configuration.x_m, Vector3::zeros());
             self.started = true;
         }
-        let (x_ref, _) = self.mass.step_at(&m.force_n, &m.configuration.x_m, dt_s);
+        let force = admittance_port(&mut self.passivity, &self.output, &self.mass, m, dt_s);
+        let (x_ref, _) = self.mass.step_at(&force, &m.configuration.x_m, dt_s);
         let e = self.compensators.step(&(x_ref - m.configuration.x_m));
         let u = self.output.task_voltage(m, &e)?;
         Ok(Command {
@@ -799,11 +960,13 @@ impl<T: Real> Controller<T> for AdmittanceController<T> {
             reference_x_m: x_ref,
             reference_force_n: m.force_n,
             effort_v: e,
+            passivity_dissipated_j: self.passivity.dissipated_j(),
         })
     }
 
     fn reset(&mut self) {
         self.compensators.reset();
+        self.passivity.reset();
         self.started = false;
     }
 }
@@ -820,11 +983,21 @@ impl<T: Real> Controller<T> for AdmittanceController<T> {
 /// −1170 ± 1020i, see [`LeadLag::force_x`]); with F_ref − F_m it is not.
 /// Physically: a user who pushes harder than the virtual system needs
 /// (F_m > F_ref) gets E along the push, so the platform yields.
+///
+/// References stay physical: F_ref is scaled down (direction kept) to what
+/// the motors can deliver at the tick's configuration
+/// ([`ForceParams::max_force_fraction`] of α·supply per joint, gravity's
+/// share included); the default wall is one the loop can render on a 15 µm
+/// encoder quantum ([`ForceParams::default`]). With
+/// [`ControlParams::passivity`] the passivity controller adds a damper
+/// α_pc ẋ to F_ref while in contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceController<T: Real> {
     output: OutputStage<T>,
     reference: VirtualMassParams<T>,
     compensators: PerAxis<FirstOrder<T>>,
+    max_force_fraction: T,
+    passivity: PassivityController<T>,
 }
 
 impl<T: Real> ForceController<T> {
@@ -843,6 +1016,8 @@ impl<T: Real> ForceController<T> {
                 params.sample_rate_hz,
                 Discretisation::Tustin,
             )?,
+            max_force_fraction: params.force.max_force_fraction,
+            passivity: PassivityController::new(params.passivity),
         })
     }
 }
@@ -850,21 +1025,37 @@ impl<T: Real> ForceController<T> {
 impl<T: Real> Controller<T> for ForceController<T> {
     fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
         check_tick(m, dt_s)?;
-        let f_ref =
-            self.reference
-                .reference_force(&m.configuration.x_m, &m.x_dot_m_per_s, &m.x_ddot_m_per_s2);
+        let x = &m.configuration.x_m;
+        let mut f_ref = self
+            .reference
+            .reference_force(x, &m.x_dot_m_per_s, &m.x_ddot_m_per_s2);
+        if self.passivity.enabled() {
+            self.output.observe(&mut self.passivity, m, dt_s);
+            let in_contact = self.reference.contacts(x).iter().any(Option::is_some);
+            let alpha = self.passivity.damping(&m.x_dot_m_per_s, in_contact, dt_s);
+            self.passivity.hold(&m.force_n);
+            // A damper on the virtual system: the user must push harder
+            // along the motion.
+            f_ref += m.x_dot_m_per_s * alpha;
+        }
+        let g = self.output.gravity_nm(m)?;
+        f_ref *= self
+            .output
+            .deliverable_share(m, &f_ref, &g, self.max_force_fraction);
         let e = self.compensators.step(&(m.force_n - f_ref));
-        let u = self.output.task_voltage(m, &e)?;
+        let u = self.output.task_voltage_with(m, &e, &g);
         Ok(Command {
             voltage_v: self.output.finish(u)?,
             reference_x_m: m.configuration.x_m,
             reference_force_n: f_ref,
             effort_v: e,
+            passivity_dissipated_j: self.passivity.dissipated_j(),
         })
     }
 
     fn reset(&mut self) {
         self.compensators.reset();
+        self.passivity.reset();
     }
 }
 
@@ -961,6 +1152,7 @@ impl<T: Real> Controller<T> for ComputedTorqueController<T> {
             reference_x_m: x_ref,
             reference_force_n: Vector3::zeros(),
             effort_v: Vector3::zeros(),
+            passivity_dissipated_j: T::zero(),
         })
     }
 
@@ -1035,6 +1227,7 @@ impl<T: Real> Controller<T> for PdGravityController<T> {
             reference_x_m: x_ref,
             reference_force_n: Vector3::zeros(),
             effort_v: Vector3::zeros(),
+            passivity_dissipated_j: T::zero(),
         })
     }
 
@@ -1080,6 +1273,7 @@ impl<T: Real> Controller<T> for PdGravityController<T> {
 pub struct ModalController<T: Real> {
     output: OutputStage<T>,
     mass: VirtualMass<T>,
+    passivity: PassivityController<T>,
     gain: SMatrix<T, 3, 6>,
     reduced_a: SMatrix<T, 6, 6>,
     reduced_b: SMatrix<T, 6, 3>,
@@ -1135,6 +1329,7 @@ impl<T: Real> ModalController<T> {
         Ok(Self {
             output: OutputStage::new(model, motor, &p)?,
             mass: VirtualMass::new(params.modal.virtual_mass, Vector3::zeros())?,
+            passivity: PassivityController::new(params.passivity),
             gain,
             reduced_a,
             reduced_b,
@@ -1165,7 +1360,8 @@ impl<T: Real> Controller<T> for ModalController<T> {
             self.mass.set_state(m.configuration.x_m, Vector3::zeros());
             self.started = true;
         }
-        let (x_ref, v_ref) = self.mass.step_at(&m.force_n, &m.configuration.x_m, dt_s);
+        let force = admittance_port(&mut self.passivity, &self.output, &self.mass, m, dt_s);
+        let (x_ref, v_ref) = self.mass.step_at(&force, &m.configuration.x_m, dt_s);
         let g = &self.output.model.geometry;
         let theta_ref = inverse_kinematics(g, &x_ref)?;
         let j_ref = jacobian(g, &x_ref, &theta_ref)?;
@@ -1182,10 +1378,12 @@ impl<T: Real> Controller<T> for ModalController<T> {
             reference_x_m: x_ref,
             reference_force_n: m.force_n,
             effort_v: Vector3::zeros(),
+            passivity_dissipated_j: self.passivity.dissipated_j(),
         })
     }
 
     fn reset(&mut self) {
+        self.passivity.reset();
         self.started = false;
     }
 }
@@ -1282,6 +1480,7 @@ crate::impl_cast!(ControlParams {
     modal,
     computed_torque,
     pd_gravity,
+    passivity,
 });
 crate::impl_cast!(ImpedanceParams { walls });
 crate::impl_cast!(AdmittanceParams {
@@ -1290,7 +1489,8 @@ crate::impl_cast!(AdmittanceParams {
 });
 crate::impl_cast!(ForceParams {
     virtual_mass,
-    compensators
+    compensators,
+    max_force_fraction
 });
 crate::impl_cast!(ModalParams {
     virtual_mass,

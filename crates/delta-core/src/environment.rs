@@ -775,6 +775,18 @@ pub struct VirtualMassParams<T> {
     pub damping_n_s_per_m: T,
     /// Walls of the X, Y and Z axes (base frame).
     pub walls: [AxisWalls<T>; 3],
+    /// b_f: damping of the virtual mass in free motion, N·s/m (4; not in
+    /// the dissertation, whose free mass has none): an unopposed force F
+    /// gives the bounded drift velocity F/b_f (0.3 N → 75 mm/s) instead of
+    /// a reference that accelerates without limit.
+    pub free_damping_n_s_per_m: T,
+    /// The workspace box of the reference, per axis (base frame), rendered
+    /// as walls with K_v and b_v on the virtual mass's own position, so the
+    /// reference never leaves the box (not in the dissertation). Default
+    /// x, y ∈ [−0.02, 0.02] m, z ∈ [0.08, 0.12] m: every point of it is
+    /// reachable with the joints inside the mechanical stops [0, 1.45] rad
+    /// of the default device (checked by a test in host-sim).
+    pub workspace: [AxisWalls<T>; 3],
 }
 
 impl<T: Real> Default for VirtualMassParams<T> {
@@ -797,6 +809,8 @@ impl<T: Real> Default for VirtualMassParams<T> {
                     upper_m: None,
                 },
             ],
+            free_damping_n_s_per_m: real(4.0),
+            workspace: Self::default_workspace(),
         }
     }
 }
@@ -807,12 +821,34 @@ impl<T: Real> VirtualMassParams<T> {
         Self::default()
     }
 
-    /// Checks m_v > 0, K_v > 0, b_v ≥ 0, finite walls with lower < upper.
+    /// The default [`VirtualMassParams::workspace`] box.
+    pub fn default_workspace() -> [AxisWalls<T>; 3] {
+        let side = |lo: f64, hi: f64| AxisWalls {
+            lower_m: Some(real(lo)),
+            upper_m: Some(real(hi)),
+        };
+        [side(-0.02, 0.02), side(-0.02, 0.02), side(0.08, 0.12)]
+    }
+
+    /// The section 7.2 parameters without the additions of this crate
+    /// (no free-motion damping, no workspace box): the dissertation's
+    /// virtual mass exactly.
+    pub fn dissertation_only() -> Self {
+        Self {
+            free_damping_n_s_per_m: T::zero(),
+            workspace: [AxisWalls::default(); 3],
+            ..Self::default()
+        }
+    }
+
+    /// Checks m_v > 0, K_v > 0, b_v ≥ 0, b_f ≥ 0, finite walls with
+    /// lower < upper.
     pub fn validate(&self) -> Result<(), EnvironmentError> {
         positive(self.mass_kg, "mass_kg")?;
         positive(self.stiffness_n_per_m, "stiffness_n_per_m")?;
         non_negative(self.damping_n_s_per_m, "damping_n_s_per_m")?;
-        for w in &self.walls {
+        non_negative(self.free_damping_n_s_per_m, "free_damping_n_s_per_m")?;
+        for w in self.walls.iter().chain(self.workspace.iter()) {
             for v in [w.lower_m, w.upper_m].into_iter().flatten() {
                 validate::finite("walls", v).map_err(EnvironmentError::Invalid)?;
             }
@@ -834,11 +870,23 @@ impl<T: Real> VirtualMassParams<T> {
         ]
     }
 
+    /// Which axes of a reference at `position_m` are on the workspace box:
+    /// the box wall per axis.
+    pub fn workspace_contacts(&self, position_m: &Vector3<T>) -> [Option<T>; 3] {
+        [
+            self.workspace[0].wall_in_contact(position_m.x),
+            self.workspace[1].wall_in_contact(position_m.y),
+            self.workspace[2].wall_in_contact(position_m.z),
+        ]
+    }
+
     /// Reference force of the force-control strategy (section 7.3), N: the
     /// force a user must apply for the virtual system to be in the measured
     /// state, per axis F_ref = m_v ẍ, plus b_v ẋ + K_v (x − x_wall) on an axis
     /// in contact (e.g. F_z,ref = m_v Z̈ + b_v Ż + K_v (Z − 0.086), with 0.86
-    /// misprinted for 0.086). Note the sign: this is the force on the virtual
+    /// misprinted for 0.086); on a free axis b_f ẋ
+    /// ([`Self::free_damping_n_s_per_m`]), and the [`Self::workspace`] box
+    /// walls count as walls. Note the sign: this is the force on the virtual
     /// system, opposite to the reaction E an impedance wall exerts. Inputs in
     /// m, m/s, m/s² (velocity and acceleration from the 200 rad/s filtered
     /// differentiators of 7.3). Control tick.
@@ -849,11 +897,15 @@ impl<T: Real> VirtualMassParams<T> {
         acceleration_m_per_s2: &Vector3<T>,
     ) -> Vector3<T> {
         let contacts = self.contacts(position_m);
+        let boxed = self.workspace_contacts(position_m);
         let mut f = acceleration_m_per_s2 * self.mass_kg;
-        for (i, wall) in contacts.iter().enumerate() {
-            if let Some(w) = wall {
-                f[i] += self.damping_n_s_per_m * velocity_m_per_s[i]
-                    + self.stiffness_n_per_m * (position_m[i] - *w);
+        for (i, (wall, box_wall)) in contacts.iter().zip(boxed.iter()).enumerate() {
+            match wall.or(*box_wall) {
+                Some(w) => {
+                    f[i] += self.damping_n_s_per_m * velocity_m_per_s[i]
+                        + self.stiffness_n_per_m * (position_m[i] - w);
+                }
+                None => f[i] += self.free_damping_n_s_per_m * velocity_m_per_s[i],
             }
         }
         f
@@ -963,6 +1015,14 @@ impl<T: Real> VirtualMass<T> {
         if !(dt_s > T::zero() && dt_s.is_finite() && validate::all_finite(force_n)) {
             return (self.position_m, self.velocity_m_per_s);
         }
+        // A scenario wall first; else the workspace box, on the mass's own
+        // position.
+        let boxed = self.params.workspace_contacts(&self.position_m);
+        let contacts = [
+            contacts[0].or(boxed[0]),
+            contacts[1].or(boxed[1]),
+            contacts[2].or(boxed[2]),
+        ];
         for (i, wall) in contacts.iter().enumerate() {
             let (x, v) = match wall {
                 None => self.free_axis(self.position_m[i], self.velocity_m_per_s[i], force_n[i], dt_s),
@@ -976,9 +1036,25 @@ impl<T: Real> VirtualMass<T> {
         (self.position_m, self.velocity_m_per_s)
     }
 
+    /// Free motion over h under F held, m v̇ = F − b_f v, exactly: with
+    /// τ = m/b_f and v∞ = F/b_f, v(h) = v∞ + (v − v∞) e^{−h/τ},
+    /// x(h) = x + v∞ h + (v − v∞) τ (1 − e^{−h/τ}); b_f = 0: constant
+    /// acceleration F/m.
     fn free_axis(&self, x: T, v: T, f: T, h: T) -> (T, T) {
-        let a = f / self.params.mass_kg;
-        (x + v * h + a * h * h / real(2.0), v + a * h)
+        let m = self.params.mass_kg;
+        let b = self.params.free_damping_n_s_per_m;
+        if b > T::zero() {
+            let tau = m / b;
+            let v_inf = f / b;
+            let decay = (-h / tau).exp();
+            (
+                x + v_inf * h + (v - v_inf) * tau * (T::one() - decay),
+                v_inf + (v - v_inf) * decay,
+            )
+        } else {
+            let a = f / m;
+            (x + v * h + a * h * h / real(2.0), v + a * h)
+        }
     }
 
     fn contact_axis(&self, x: T, v: T, f: T, wall: T, h: T) -> (T, T) {
@@ -1029,5 +1105,7 @@ crate::impl_cast!(VirtualMassParams {
     mass_kg,
     stiffness_n_per_m,
     damping_n_s_per_m,
-    walls
+    walls,
+    free_damping_n_s_per_m,
+    workspace
 });

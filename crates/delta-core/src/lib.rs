@@ -25,6 +25,7 @@ pub mod geometry;
 pub mod jacobian;
 pub mod kinematics;
 pub mod motor;
+pub mod passivity;
 pub mod plant;
 pub mod sensor;
 pub mod validate;

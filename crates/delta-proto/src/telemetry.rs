@@ -34,4 +34,7 @@ pub struct Telemetry {
     pub overruns: u32,
     /// Faults raised since boot (every one, cleared or not).
     pub faults_total: u32,
+    /// Energy the passivity controller of the active law has dissipated
+    /// since the law was enabled, J (0 without passivity control).
+    pub passivity_dissipated_j: f32,
 }

@@ -226,6 +226,8 @@ mod tests {
             voltage_v: [1.0, -2.0, 12.0],
             theta_rad: [0.5, 0.6, 0.7],
             state: delta_proto::StateId::Active,
+            force_handle_n: [0.1, 0.2, 0.7],
+            passivity_dissipated_j: 0.0,
         }
     }
 

@@ -161,13 +161,13 @@ pub fn telemetry() -> impl Strategy<Value = Telemetry> {
     (
         (any::<u32>(), any::<u64>(), f32x3(), f32x3()),
         (f32x3(), f32x3(), f32x3(), f32x3()),
-        (state_id(), any::<u32>(), any::<u32>(), any::<u32>()),
+        (state_id(), any::<u32>(), any::<u32>(), any::<u32>(), any_f32()),
     )
         .prop_map(
             |(
                 (seq, time_us, theta_rad, x_m),
                 (force_n, voltage_v, reference_x_m, reference_force_n),
-                (state, fault_flags, overruns, faults_total),
+                (state, fault_flags, overruns, faults_total, passivity_dissipated_j),
             )| Telemetry {
                 seq,
                 time_us,
@@ -181,6 +181,7 @@ pub fn telemetry() -> impl Strategy<Value = Telemetry> {
                 fault_flags,
                 overruns,
                 faults_total,
+                passivity_dissipated_j,
             },
         )
 }

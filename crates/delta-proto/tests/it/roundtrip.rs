@@ -192,6 +192,7 @@ fn encoded_sizes() {
         fault_flags: u32::MAX,
         overruns: u32::MAX,
         faults_total: u32::MAX,
+        passivity_dissipated_j: f32::MAX,
     });
     let hello = HostMsg::Hello {
         protocol_version: PROTOCOL_VERSION,
