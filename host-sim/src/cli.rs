@@ -53,6 +53,47 @@ pub enum Command {
     Design(DesignArgs),
     /// Live 3D view of a run in the browser (127.0.0.1 only), or --replay of a recorded run.
     View(ViewArgs),
+    /// Stability map: the stiffest wall each loop rate and grip renders, with and without passivity control, next to the bounds.
+    Stability(StabilityArgs),
+}
+
+/// `stability` arguments (the point grid).
+#[derive(Debug, Args)]
+pub struct StabilityArgs {
+    /// Wall stiffnesses per series, log-spaced from --min-stiffness to --max-stiffness.
+    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u32).range(2..=60))]
+    pub points: u32,
+    /// Smallest wall stiffness, N/m.
+    #[arg(long, default_value_t = 1000.0, allow_hyphen_values = true)]
+    pub min_stiffness: f64,
+    /// Largest wall stiffness, N/m.
+    #[arg(long, default_value_t = 100_000.0, allow_hyphen_values = true)]
+    pub max_stiffness: f64,
+    /// Wall dampings B, N·s/m (comma-separated).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,0.5",
+        allow_hyphen_values = true
+    )]
+    pub damping: Vec<f64>,
+    /// Loop rates, Hz (comma-separated, each in [1000, 8000]).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,2000,4000,8000",
+        allow_hyphen_values = true
+    )]
+    pub rates: Vec<f64>,
+    /// Simulated time per point, s (the last 0.1 s is judged).
+    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
+    pub duration: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (stability.json, stability.png).
+    #[arg(long, default_value = "runs/stability")]
+    pub out: PathBuf,
 }
 
 /// What `design` optimises.

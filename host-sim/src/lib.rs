@@ -24,6 +24,7 @@ pub mod plots;
 pub mod record;
 pub mod report;
 pub mod run;
+pub mod stability;
 pub mod view;
 
 pub use error::{HostError, LinkError};
@@ -81,5 +82,6 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
         Command::Device(a) => device::run(a, cli.json),
         Command::Design(a) => design_cmd::run(&params, a, !cli.json),
         Command::View(a) => Ok(view::run(&params, a, cli.json)?),
+        Command::Stability(a) => stability::run(&params, a, !cli.json),
     }
 }

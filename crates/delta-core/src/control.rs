@@ -571,7 +571,7 @@ impl<T: Real> Default for AdmittanceParams<T> {
         Self {
             virtual_mass: VirtualMassParams {
                 mass_kg: real(ADMITTANCE_VIRTUAL_MASS_KG),
-                ..VirtualMassParams::dissertation()
+                ..VirtualMassParams::default()
             },
             compensators: LeadLag::position_compensators(),
         }
@@ -596,7 +596,7 @@ impl<T: Real> Default for ForceParams<T> {
             virtual_mass: VirtualMassParams {
                 stiffness_n_per_m: real(2500.0),
                 damping_n_s_per_m: real(10.0),
-                ..VirtualMassParams::dissertation()
+                ..VirtualMassParams::default()
             },
             compensators: [p(0.002), p(0.002), p(0.0018)],
             max_force_fraction: real(0.9),
@@ -636,9 +636,30 @@ impl<T: Real> Default for PdGravityParams<T> {
 }
 
 impl<T: Real> ControlParams<T> {
-    /// The dissertation defaults (same as `Default`).
+    /// The dissertation's laws exactly: section 7.2's virtual mass
+    /// (m_v = 0.05 kg, no free-motion damping, no workspace box) for the
+    /// admittance and modal strategies, section 7.3's reference (K_v =
+    /// 80 000 N/m, b_v = 100 N·s/m) and lead compensators for the force
+    /// strategy, its reference unbounded; no passivity control. `Default`
+    /// is the project's (see the README's rendering section).
     pub fn dissertation() -> Self {
-        Self::default()
+        let d = Self::default();
+        Self {
+            admittance: AdmittanceParams {
+                virtual_mass: VirtualMassParams::dissertation(),
+                ..d.admittance
+            },
+            force: ForceParams {
+                virtual_mass: VirtualMassParams::dissertation(),
+                compensators: LeadLag::force_compensators(),
+                max_force_fraction: real(1.0e9),
+            },
+            modal: ModalParams {
+                virtual_mass: VirtualMassParams::dissertation(),
+                ..d.modal
+            },
+            ..d
+        }
     }
 
     /// Applies `f` to the virtual mass of every strategy that has one
@@ -777,12 +798,14 @@ impl<T: Real> OutputStage<T> {
     }
 
     /// The passivity observer's update for this tick: the platform position
-    /// and the device's joint damping β (credited when so configured).
+    /// and the device's joint damping β and dry friction n c (credited when
+    /// so configured).
     fn observe(&self, pc: &mut PassivityController<T>, m: &Measurement<T>, dt_s: T) {
         pc.observe(
             &m.configuration.x_m,
             &m.configuration.theta_rad,
             self.motor.beta_nm_s_per_rad(),
+            self.motor.gear_ratio * self.motor.dry_friction_nm,
             dt_s,
         );
     }

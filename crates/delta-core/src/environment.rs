@@ -790,10 +790,24 @@ pub struct VirtualMassParams<T> {
 }
 
 impl<T: Real> Default for VirtualMassParams<T> {
-    /// Section 7.2: m_v = 0.050 kg, K_v = 80000 N/m, b_v = 100 N·s/m; no wall
-    /// along X, the vertical wall above the free space along Y at 0.01 m, the
-    /// horizontal wall below it along Z at 0.086 m.
+    /// [`VirtualMassParams::dissertation`] with this crate's additions:
+    /// b_f = 4 N·s/m of free-motion damping and the workspace box
+    /// ([`VirtualMassParams::default_workspace`]).
     fn default() -> Self {
+        Self {
+            free_damping_n_s_per_m: real(4.0),
+            workspace: Self::default_workspace(),
+            ..Self::dissertation()
+        }
+    }
+}
+
+impl<T: Real> VirtualMassParams<T> {
+    /// Section 7.2 exactly: m_v = 0.050 kg, K_v = 80000 N/m, b_v = 100
+    /// N·s/m; no wall along X, the vertical wall above the free space along
+    /// Y at 0.01 m, the horizontal wall below it along Z at 0.086 m; no
+    /// free-motion damping, no workspace box.
+    pub fn dissertation() -> Self {
         Self {
             mass_kg: real(0.05),
             stiffness_n_per_m: real(80000.0),
@@ -809,16 +823,9 @@ impl<T: Real> Default for VirtualMassParams<T> {
                     upper_m: None,
                 },
             ],
-            free_damping_n_s_per_m: real(4.0),
-            workspace: Self::default_workspace(),
+            free_damping_n_s_per_m: T::zero(),
+            workspace: [AxisWalls::default(); 3],
         }
-    }
-}
-
-impl<T: Real> VirtualMassParams<T> {
-    /// The section 7.2 parameters (same as `Default`).
-    pub fn dissertation() -> Self {
-        Self::default()
     }
 
     /// The default [`VirtualMassParams::workspace`] box.
@@ -828,17 +835,6 @@ impl<T: Real> VirtualMassParams<T> {
             upper_m: Some(real(hi)),
         };
         [side(-0.02, 0.02), side(-0.02, 0.02), side(0.08, 0.12)]
-    }
-
-    /// The section 7.2 parameters without the additions of this crate
-    /// (no free-motion damping, no workspace box): the dissertation's
-    /// virtual mass exactly.
-    pub fn dissertation_only() -> Self {
-        Self {
-            free_damping_n_s_per_m: T::zero(),
-            workspace: [AxisWalls::default(); 3],
-            ..Self::default()
-        }
     }
 
     /// Checks m_v > 0, K_v > 0, b_v ≥ 0, b_f ≥ 0, finite walls with

@@ -16,12 +16,14 @@
 //! measures ½K(x² − Σ Δx²): the ZOH returns ½K Σ Δx² more than it
 //! stored, Colgate and Schenkel's mechanism).
 //!
-//! Optionally the observer credits the energy the device's own physical
-//! damping dissipates on the same port, β Σ |Δθ|²/T (back-EMF and viscous
-//! friction at the joints, [`crate::motor::MotorParams::beta_nm_s_per_rad`]):
-//! Colgate's bound K < 2b/T is exactly the condition that this dissipation
-//! covers what the ZOH generates, so with the credit the controller acts only
-//! beyond the bound.
+//! Optionally the observer credits the energy the device's own losses
+//! dissipate on the same port: the joint damping β Σ |Δθ|²/T (back-EMF and
+//! viscous friction, [`crate::motor::MotorParams::beta_nm_s_per_rad`]) and
+//! the dry friction n c Σ |Δθ| (Coulomb, at the link). Colgate's bound
+//! K < 2b/T is the condition that the viscous part covers what the ZOH
+//! generates, Abbott and Okamura's K < 2 f_c/Δ that the Coulomb part covers
+//! what a count of quantisation generates; with the credit the controller
+//! acts only where the device itself would not keep the wall passive.
 //!
 //! # Controller
 //!
@@ -52,9 +54,10 @@ pub struct PassivityParams<T> {
     pub enabled: bool,
     /// Largest damping the controller adds, N·s/m (200).
     pub max_damping_n_s_per_m: T,
-    /// Credit the device's physical joint damping β |θ̇|² to the observer
-    /// (default true; see the module documentation).
-    pub credit_device_damping: bool,
+    /// Credit the device's own losses (joint damping β |θ̇|² and dry
+    /// friction n c |θ̇|) to the observer (default true; see the module
+    /// documentation).
+    pub credit_device_losses: bool,
 }
 
 impl<T: Real> Default for PassivityParams<T> {
@@ -62,7 +65,7 @@ impl<T: Real> Default for PassivityParams<T> {
         Self {
             enabled: false,
             max_damping_n_s_per_m: real(200.0),
-            credit_device_damping: true,
+            credit_device_losses: true,
         }
     }
 }
@@ -83,7 +86,7 @@ impl<T: Real> PassivityParams<T> {
 ///
 /// // A sampled spring wall K = 20 kN/m at 1 kHz, pressed 1 mm and released:
 /// // the observer sees the energy the ZOH generates.
-/// let p = PassivityParams { enabled: true, credit_device_damping: false, ..Default::default() };
+/// let p = PassivityParams { enabled: true, credit_device_losses: false, ..Default::default() };
 /// let mut pc = PassivityController::<f64>::new(p);
 /// let (k, t) = (20_000.0, 1e-3);
 /// for step in (0..=10).chain((0..10).rev()) {
@@ -91,7 +94,7 @@ impl<T: Real> PassivityParams<T> {
 ///     let depth = -x.z;
 ///     let wall = Vector3::new(0.0, 0.0, k * depth);
 ///     let v = Vector3::new(0.0, 0.0, 0.0);
-///     pc.observe(&x, &Vector3::zeros(), 0.0, t);
+///     pc.observe(&x, &Vector3::zeros(), 0.0, 0.0, t);
 ///     pc.render(&wall, &v, depth > 0.0, t);
 /// }
 /// assert!(pc.energy_j() < 0.0); // ½ K Σ Δx² = 2 mJ generated
@@ -151,11 +154,19 @@ impl<T: Real> PassivityController<T> {
     }
 
     /// Observer update at the start of a tick: the platform moved to `x_m`
-    /// (m) under the force held since the last tick; `theta_rad` (rad) and
-    /// `beta_nm_s_per_rad` give the credit of the device's own damping
-    /// (ignored unless [`PassivityParams::credit_device_damping`]); `dt_s`
+    /// (m) under the force held since the last tick; `theta_rad` (rad),
+    /// `beta_nm_s_per_rad` (joint damping) and `dry_friction_nm` (dry
+    /// friction at the link, n c) give the credit of the device's own losses
+    /// (ignored unless [`PassivityParams::credit_device_losses`]); `dt_s`
     /// the tick period, s. Control tick.
-    pub fn observe(&mut self, x_m: &Vector3<T>, theta_rad: &Vector3<T>, beta_nm_s_per_rad: T, dt_s: T) {
+    pub fn observe(
+        &mut self,
+        x_m: &Vector3<T>,
+        theta_rad: &Vector3<T>,
+        beta_nm_s_per_rad: T,
+        dry_friction_nm: T,
+        dt_s: T,
+    ) {
         if !self.params.enabled {
             return;
         }
@@ -163,11 +174,12 @@ impl<T: Real> PassivityController<T> {
             let dx = x_m - prev;
             self.energy_j += self.held_force_n.dot(&dx);
         }
-        if self.params.credit_device_damping {
+        if self.params.credit_device_losses {
             if let Some(prev) = self.previous_theta_rad {
                 if dt_s > T::zero() {
                     let dq = theta_rad - prev;
-                    self.energy_j += beta_nm_s_per_rad * dq.norm_squared() / dt_s;
+                    self.energy_j += beta_nm_s_per_rad * dq.norm_squared() / dt_s
+                        + dry_friction_nm * (dq.x.abs() + dq.y.abs() + dq.z.abs());
                 }
             }
             self.previous_theta_rad = Some(*theta_rad);
@@ -235,7 +247,7 @@ impl<T: Real> PassivityController<T> {
 crate::impl_cast!(PassivityParams {
     enabled,
     max_damping_n_s_per_m,
-    credit_device_damping
+    credit_device_losses
 });
 
 #[cfg(test)]
@@ -246,7 +258,7 @@ mod tests {
         PassivityParams {
             enabled: true,
             max_damping_n_s_per_m: 1e6,
-            credit_device_damping: credit,
+            credit_device_losses: credit,
         }
     }
 
@@ -263,7 +275,7 @@ mod tests {
             let path = (0..=steps).chain((0..steps).rev());
             for i in path {
                 let x = Vector3::new(-dx * i as f64, 0.0, 0.0);
-                pc.observe(&x, &Vector3::zeros(), 0.0, 1e-3);
+                pc.observe(&x, &Vector3::zeros(), 0.0, 0.0, 1e-3);
                 pc.render(&Vector3::new(k * -x.x, 0.0, 0.0), &Vector3::zeros(), true, 1e-3);
             }
             let expected = -0.5 * k * (2 * steps) as f64 * dx * dx;
@@ -289,7 +301,7 @@ mod tests {
         assert!((pc.dissipated_j() - 1e-3).abs() < 1e-12);
         // The platform moves v·T against the damper: the observer gets it back.
         pc.previous_x_m = Some(Vector3::zeros());
-        pc.observe(&(v * t), &Vector3::zeros(), 0.0, t);
+        pc.observe(&(v * t), &Vector3::zeros(), 0.0, 0.0, t);
         assert!(pc.energy_j().abs() < 1e-12, "{}", pc.energy_j());
         // Clamped damping.
         let mut c = PassivityController::new(PassivityParams {
@@ -304,9 +316,17 @@ mod tests {
     #[test]
     fn device_damping_is_credited() {
         let mut pc = PassivityController::new(params(true));
-        pc.observe(&Vector3::zeros(), &Vector3::zeros(), 0.01, 1e-3);
-        pc.observe(&Vector3::zeros(), &Vector3::new(1e-3, 0.0, 0.0), 0.01, 1e-3);
-        assert!((pc.energy_j() - 0.01 * 1e-6 / 1e-3).abs() < 1e-15);
+        pc.observe(&Vector3::zeros(), &Vector3::zeros(), 0.01, 0.02, 1e-3);
+        pc.observe(
+            &Vector3::zeros(),
+            &Vector3::new(1e-3, 0.0, -1e-3),
+            0.01,
+            0.02,
+            1e-3,
+        );
+        // β |Δθ|²/T + n c Σ|Δθ|.
+        let expected = 0.01 * 2e-6 / 1e-3 + 0.02 * 2e-3;
+        assert!((pc.energy_j() - expected).abs() < 1e-15, "{}", pc.energy_j());
         let off = PassivityController::new(PassivityParams::<f64>::default());
         assert!(!off.enabled());
         let mut off = off;

@@ -29,9 +29,14 @@ fn home() -> V3 {
     v3(0.0, 0.0, 0.091)
 }
 
+/// These tests check the dissertation's equations (7.1)-(7.4) term by term,
+/// so they use its parameters exactly ([`ControlParams::dissertation`]: m_v =
+/// 0.05 kg, no free-motion damping or workspace box, K_v = 80 000 N/m, the
+/// lead force compensators); the project's defaults differ since issue 11
+/// (see the README's rendering section) and are tested in host-sim's runs.
 fn setup() -> (ControlParams<f64>, DeltaModel<f64>, MotorParams<f64>) {
     (
-        ControlParams::default(),
+        ControlParams::dissertation(),
         DeltaModel::dissertation(),
         MotorParams::default(),
     )
@@ -558,4 +563,52 @@ fn modal_platform_follows_the_virtual_mass() {
     let moved = last.0.x - home().x;
     assert!((moved / expected - 1.0).abs() < 0.02, "{moved} vs {expected}");
     assert!(worst < 1e-3, "{worst}");
+}
+
+#[test]
+fn force_reference_is_bounded_by_what_the_motors_deliver() {
+    let (_, model, motor) = setup();
+    let p = ControlParams::<f64>::default();
+    let mut c = ForceController::new(&p, model, motor).unwrap();
+    // 20 mm into the horizontal wall at rest: K_v (Z − 0.086) = −50 N (the
+    // force on the virtual system, along the user's push), more than the
+    // motors give (α·12 V per joint).
+    let m = measurement_at(&model, v3(0.0, 0.0, 0.066), V3::zeros());
+    let cmd = c.step(&m, DT).unwrap();
+    let f = cmd.reference_force_n;
+    assert!(f.z < 0.0 && f.z > -50.0, "{f}");
+    assert!(f.x.abs() < 1e-12 && f.y.abs() < 1e-12, "direction kept: {f}");
+    let g = model
+        .gravity_torques_at(&m.configuration.x_m, &m.configuration.theta_rad)
+        .unwrap();
+    let tau = m.configuration.jacobian.transpose() * f;
+    let limit = 0.9 * motor.alpha_nm_per_v() * motor.supply_v;
+    let worst = (0..3).map(|i| tau[i].abs() + g[i].abs()).fold(0.0, f64::max);
+    assert!((worst - limit).abs() < 1e-9, "{worst} vs {limit}");
+}
+
+#[test]
+fn passivity_control_is_off_by_default_and_reports_its_energy() {
+    use delta_core::control::ImpedanceController;
+    let (_, model, motor) = setup();
+    let mut p = ControlParams::<f64>::default();
+    assert!(!p.passivity.enabled);
+    p.passivity.enabled = true;
+    p.passivity.credit_device_losses = false;
+    // A pure spring (the wall's damper would dissipate what the ZOH generates).
+    p.impedance.walls.damping_s_per_m = 0.0;
+    let mut c = ImpedanceController::new(&p, model, motor).unwrap();
+    // Press 0.5 mm into the wall and come back out in 0.1 mm steps: the
+    // sampled spring generates ½ K Σ Δx²; the damper starts dissipating it
+    // on the way out (moving, in contact, energy negative).
+    let mut last = 0.0;
+    for step in (0..=5).chain((0..5).rev()) {
+        let z = 0.086 - 1e-4 * step as f64;
+        let vz = if step > 0 { 0.1 } else { 0.0 };
+        let m = measurement_at(&model, v3(0.0, 0.0, z), v3(0.0, 0.0, vz));
+        let cmd = c.step(&m, DT).unwrap();
+        assert!(cmd.passivity_dissipated_j >= last);
+        last = cmd.passivity_dissipated_j;
+    }
+    assert!(last > 0.0, "{last}");
 }

@@ -445,3 +445,65 @@ fn environments_work_in_f32() {
     }
     assert!((m.position_m().z - (0.086 - 0.7 / 8.0e4)).abs() < 1e-6);
 }
+
+#[test]
+fn free_damping_bounds_the_drift_and_is_exact() {
+    // m v̇ = F − b_f v from rest: v = F/b_f (1 − e^{−t b_f/m}).
+    let p = VirtualMassParams::<f64> {
+        walls: [AxisWalls::default(); 3],
+        workspace: [AxisWalls::default(); 3],
+        ..VirtualMassParams::default()
+    };
+    let (m, b) = (p.mass_kg, p.free_damping_n_s_per_m);
+    assert_eq!(b, 4.0);
+    let mut vm = VirtualMass::new(p, Vector3::zeros()).unwrap();
+    let f = v3(0.3, 0.0, 0.0);
+    for k in 1..=2000 {
+        let (x, v) = vm.step(&f, 1e-3);
+        let t = k as f64 * 1e-3;
+        let tau = m / b;
+        let v_exp = 0.3 / b * (1.0 - (-t / tau).exp());
+        let x_exp = 0.3 / b * (t - tau * (1.0 - (-t / tau).exp()));
+        assert!(
+            (v.x - v_exp).abs() < 1e-12 && (x.x - x_exp).abs() < 1e-12,
+            "t = {t}"
+        );
+    }
+    // The drift velocity of section 7.1's unopposed 0.3 N: 75 mm/s.
+    assert!((vm.velocity_m_per_s().x - 0.075).abs() < 1e-9);
+}
+
+#[test]
+fn the_workspace_box_keeps_the_reference_inside() {
+    let p = VirtualMassParams::<f64>::default();
+    let start = v3(0.0, 0.0, 0.091);
+    let mut vm = VirtualMass::new(p, start).unwrap();
+    // Section 7.1's X push, unopposed, for 5 s (with the platform held at
+    // the start, so no scenario wall is in contact).
+    let mut worst: f64 = 0.0;
+    for _ in 0..5000 {
+        let (x, _) = vm.step_at(&v3(0.3, 0.0, 0.0), &start, 1e-3);
+        worst = worst.max(x.x);
+    }
+    // Against the box wall at x = 0.02 m with K_v = 80 kN/m: 0.3/K_v beyond it.
+    assert!(worst < 0.02 + 0.3 / 8.0e4 + 1e-6, "{worst}");
+    assert!((vm.position_m().x - (0.02 + 0.3 / 8.0e4)).abs() < 1e-6);
+    // Without the box (the dissertation's mass) the same push runs 0.3 m/s²·… away.
+    let mut free = VirtualMass::new(VirtualMassParams::<f64>::dissertation(), start).unwrap();
+    for _ in 0..1000 {
+        free.step_at(&v3(0.3, 0.0, 0.0), &start, 1e-3);
+    }
+    assert!(free.position_m().x > 2.9, "{}", free.position_m().x);
+}
+
+#[test]
+fn reference_force_uses_the_free_damping_and_the_box() {
+    let p = VirtualMassParams::<f64>::default();
+    let v = v3(0.1, 0.0, 0.0);
+    // Free along X: m ẍ + b_f ẋ.
+    let f = p.reference_force(&v3(0.0, 0.0, 0.09), &v, &Vector3::zeros());
+    assert!(close(&f, &v3(0.4, 0.0, 0.0), 1e-12), "{f}");
+    // Beyond the box wall at x = 0.02: b_v ẋ + K_v (x − 0.02).
+    let f = p.reference_force(&v3(0.021, 0.0, 0.09), &v, &Vector3::zeros());
+    assert!(close(&f, &v3(100.0 * 0.1 + 8.0e4 * 0.001, 0.0, 0.0), 1e-9), "{f}");
+}

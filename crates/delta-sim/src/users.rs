@@ -128,6 +128,44 @@ impl Default for HandParams {
 }
 
 impl HandParams {
+    /// A light, relaxed pen grip (the fingertips barely closed on the
+    /// handle): m_h = 0.2 kg, k_h = 300 N/m, b_h = 3 N·s/m,
+    /// k_g = 800 N/m, b_g = 2 N·s/m.
+    ///
+    /// The identification studies of hands holding haptic handles (Hasser
+    /// and Cutkosky 2002, pinch grasp on a knob; Kuchenbecker, Park and
+    /// Niemeyer 2003, the wrist holding a stylus-like handle; Fu and
+    /// Çavuşoğlu 2012, a stylus at 1-3 N of grip) all find stiffness and
+    /// damping that grow steadily with grip force, the effective mass
+    /// roughly constant; Hogan's arm-impedance measurements give the
+    /// arm's hundreds of N/m. These two grips sit at the light and the firm
+    /// end of those ranges; the exact numbers are ours (the copies of the
+    /// papers we could consult give the trends, not their tables), see the
+    /// README.
+    pub fn light() -> Self {
+        Self {
+            mass_kg: 0.2,
+            stiffness_n_per_m: 300.0,
+            damping_n_s_per_m: 3.0,
+            grip_stiffness_n_per_m: 800.0,
+            grip_damping_n_s_per_m: 2.0,
+        }
+    }
+
+    /// A firm grip (the handle squeezed, the wrist braced, as when pressing
+    /// hard on a wall; see [`Self::light`] for the sources): m_h = 0.35 kg,
+    /// k_h = 1000 N/m, b_h = 10 N·s/m, k_g = 4000 N/m, b_g = 10 N·s/m. The
+    /// grip mode with the 0.02 kg handle is √(4000/0.02) = 447 rad/s.
+    pub fn firm() -> Self {
+        Self {
+            mass_kg: 0.35,
+            stiffness_n_per_m: 1000.0,
+            damping_n_s_per_m: 10.0,
+            grip_stiffness_n_per_m: 4000.0,
+            grip_damping_n_s_per_m: 10.0,
+        }
+    }
+
     fn validate(&self) -> Result<(), SimError> {
         if !(self.mass_kg.is_finite() && self.mass_kg > 0.0) {
             return Err(SimError::InvalidConfig(format!(
