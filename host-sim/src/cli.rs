@@ -94,6 +94,9 @@ pub struct StabilityArgs {
     /// Output directory (stability.json, stability.png).
     #[arg(long, default_value = "runs/stability")]
     pub out: PathBuf,
+    /// Skip the check of every strategy coupled to the light and firm hands.
+    #[arg(long)]
+    pub no_hand_checks: bool,
 }
 
 /// What `design` optimises.

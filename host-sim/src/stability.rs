@@ -238,32 +238,55 @@ impl PlatformLosses {
     }
 }
 
-/// Simulates one point. Offline (≈ 0.1-0.3 s of CPU per 0.3 s simulated).
-pub fn run_point(params: &Params, point: &Point, duration_s: f64, seed: u64) -> Result<Outcome> {
-    let rate = point.rate_hz;
-    let alpha = params.device_spec().motor.alpha_nm_per_v();
-    let mut p = params.clone();
-    p.control.impedance.walls = WallScene {
-        horizontal_wall_z_m: WALL_Z_M as f32,
-        vertical_wall_y_m: 1.0,
-        stiffness_per_m: (point.stiffness_n_per_m / alpha) as f32,
-        damping_s_per_m: (point.damping_n_s_per_m / alpha) as f32,
-        unilateral: true,
-    };
-    p.control.passivity.enabled = point.passivity;
-    let mut sim_cfg = sim_config(&p, rate, seed);
+/// What one press run measured over its window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Measured {
+    peak_to_peak_m: f64,
+    highest_z_m: f64,
+    penetration_m: f64,
+    force_n: f64,
+    force_peak_to_peak_n: f64,
+    force_ripple_n_rms: f64,
+    dissipated_j: f64,
+    faulted: bool,
+    samples: usize,
+}
+
+impl Measured {
+    /// The criterion of the module documentation (`on_wall`: the platform
+    /// must also stay on the wall).
+    fn stable(&self, on_wall: bool) -> bool {
+        !self.faulted
+            && self.samples > 0
+            && (!on_wall || self.highest_z_m <= WALL_Z_M + MAX_LIMIT_CYCLE_M)
+            && self.peak_to_peak_m <= MAX_LIMIT_CYCLE_M
+            && self.force_ripple_n_rms <= MAX_RIPPLE_N_RMS
+    }
+}
+
+/// `strategy` with the parameters `p` at `rate` Hz, the platform starting at
+/// rest 0.5 mm above the wall and `grip` pressing on it for `duration_s`.
+fn press(
+    p: &Params,
+    strategy: Strategy,
+    grip: Grip,
+    rate: f64,
+    duration_s: f64,
+    seed: u64,
+) -> Result<Measured> {
+    let mut sim_cfg = sim_config(p, rate, seed);
     // Keep the integration step near the main job's 20 µs at every rate.
     sim_cfg.substeps = (50.0 * 1000.0 / rate).ceil().max(1.0) as u32;
     let start = Vector3::new(0.0, 0.0, WALL_Z_M + START_GAP_M);
     let (mut sim, _) = PlantSim::at_rest(sim_cfg, &start)?;
     let theta0 = sim.truth().theta_rad;
-    let mut config = device_config(&p, rate);
+    let mut config = device_config(p, rate);
     config.homing.mode = HomingMode::AssumeAtPower {
         theta_rad: [theta0.x as f32, theta0.y as f32, theta0.z as f32],
     };
     config.homing.home_on_boot = true;
     let mut app = App::new(config).map_err(|e| HostError::input(format!("stability: {e}")))?;
-    let mut user = point.grip.user()?;
+    let mut user = grip.user()?;
     let period_us = (1e6 / rate).round() as u64;
     let ticks = (duration_s * rate).round() as u64;
     let window_start = ticks.saturating_sub((WINDOW_S * rate).round() as u64);
@@ -278,7 +301,7 @@ pub fn run_point(params: &Params, point: &Point, duration_s: f64, seed: u64) -> 
         let out = app.tick(k * period_us, &sim.sensors());
         match app.state() {
             State::Idle if !enabled => {
-                app.handle(&Command::SelectStrategy(Strategy::Impedance))
+                app.handle(&Command::SelectStrategy(strategy))
                     .and_then(|()| app.handle(&Command::Enable))
                     .map_err(|e| HostError::input(format!("stability: enable: {e}")))?;
                 enabled = true;
@@ -290,9 +313,9 @@ pub fn run_point(params: &Params, point: &Point, duration_s: f64, seed: u64) -> 
             _ => {}
         }
         dissipated_j = f64::from(out.telemetry.passivity_dissipated_j);
-        handle_force.push(sim.truth().measured_force_n.z);
+        let t = sim.truth();
+        handle_force.push(t.measured_force_n.z);
         if k >= window_start {
-            let t = sim.truth();
             lo = lo.min(t.x_m.z);
             hi = hi.max(t.x_m.z);
             depth_sum += WALL_Z_M - t.x_m.z;
@@ -306,30 +329,126 @@ pub fn run_point(params: &Params, point: &Point, duration_s: f64, seed: u64) -> 
             break;
         }
     }
-    let peak_to_peak_m = if n > 0 { hi - lo } else { f64::INFINITY };
     let hp = crate::record::high_pass(&handle_force, 1.0 / rate, crate::record::RIPPLE_CUTOFF_HZ);
     let tail = &hp[hp.len().saturating_sub(n)..];
-    let force_ripple_n_rms = if tail.is_empty() {
-        f64::INFINITY
-    } else {
-        (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt()
-    };
-    let on_wall = hi <= WALL_Z_M + MAX_LIMIT_CYCLE_M;
     let nf = n.max(1) as f64;
-    Ok(Outcome {
-        point: *point,
-        stable: !faulted
-            && n > 0
-            && on_wall
-            && peak_to_peak_m <= MAX_LIMIT_CYCLE_M
-            && force_ripple_n_rms <= MAX_RIPPLE_N_RMS,
-        peak_to_peak_m,
+    Ok(Measured {
+        peak_to_peak_m: if n > 0 { hi - lo } else { f64::INFINITY },
+        highest_z_m: hi,
         penetration_m: depth_sum / nf,
         force_n: force_sum / nf,
         force_peak_to_peak_n: f_hi - f_lo,
-        force_ripple_n_rms,
+        force_ripple_n_rms: if tail.is_empty() {
+            f64::INFINITY
+        } else {
+            (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt()
+        },
         dissipated_j,
         faulted,
+        samples: n,
+    })
+}
+
+/// Simulates one point of the sweep. Offline (≈ 0.1-0.3 s of CPU per 0.3 s
+/// simulated).
+pub fn run_point(params: &Params, point: &Point, duration_s: f64, seed: u64) -> Result<Outcome> {
+    let alpha = params.device_spec().motor.alpha_nm_per_v();
+    let mut p = params.clone();
+    p.control.impedance.walls = WallScene {
+        horizontal_wall_z_m: WALL_Z_M as f32,
+        vertical_wall_y_m: 1.0,
+        stiffness_per_m: (point.stiffness_n_per_m / alpha) as f32,
+        damping_s_per_m: (point.damping_n_s_per_m / alpha) as f32,
+        unilateral: true,
+    };
+    p.control.passivity.enabled = point.passivity;
+    let m = press(
+        &p,
+        Strategy::Impedance,
+        point.grip,
+        point.rate_hz,
+        duration_s,
+        seed,
+    )?;
+    Ok(Outcome {
+        point: *point,
+        stable: m.stable(true),
+        peak_to_peak_m: m.peak_to_peak_m,
+        penetration_m: m.penetration_m,
+        force_n: m.force_n,
+        force_peak_to_peak_n: m.force_peak_to_peak_n,
+        force_ripple_n_rms: m.force_ripple_n_rms,
+        dissipated_j: m.dissipated_j,
+        faulted: m.faulted,
+    })
+}
+
+/// Simulated time of a [`hand_check`], s (the hand's 6 Hz arm mode settles).
+pub const HAND_CHECK_S: f64 = 1.0;
+
+/// One strategy coupled to the hand model, pressing on the horizontal wall
+/// of section 7.1 with the project's default parameters at 1 kHz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandCheck {
+    /// The strategy.
+    pub strategy: Strategy,
+    /// The grip.
+    pub grip: Grip,
+    /// Passivity control on.
+    pub passivity: bool,
+    /// The criterion of the module documentation (the joint-space laws,
+    /// which render no wall, need not stay on it).
+    pub stable: bool,
+    /// Peak-to-peak platform height over the last 0.1 s, m.
+    pub peak_to_peak_m: f64,
+    /// Handle-force ripple above 50 Hz over the last 0.1 s, N rms.
+    pub force_ripple_n_rms: f64,
+    /// Mean handle force, N.
+    pub force_n: f64,
+    /// Mean penetration below the wall, m.
+    pub penetration_m: f64,
+    /// The device faulted.
+    pub faulted: bool,
+}
+
+impl HandCheck {
+    fn json(&self) -> Value {
+        json!({
+            "strategy": self.strategy.name(),
+            "grip": self.grip.name(),
+            "passivity": self.passivity,
+            "stable": self.stable,
+            "peak_to_peak_m": self.peak_to_peak_m,
+            "force_ripple_n_rms": self.force_ripple_n_rms,
+            "force_n": self.force_n,
+            "penetration_m": self.penetration_m,
+            "faulted": self.faulted,
+        })
+    }
+}
+
+/// [`HandCheck`] of `strategy` with `grip`. Offline.
+pub fn hand_check(
+    params: &Params,
+    strategy: Strategy,
+    grip: Grip,
+    passivity: bool,
+    seed: u64,
+) -> Result<HandCheck> {
+    let mut p = params.clone();
+    p.control.passivity.enabled = passivity;
+    let m = press(&p, strategy, grip, 1000.0, HAND_CHECK_S, seed)?;
+    let renders_wall = !matches!(strategy, Strategy::ComputedTorque | Strategy::PdGravity);
+    Ok(HandCheck {
+        strategy,
+        grip,
+        passivity,
+        stable: m.stable(renders_wall),
+        peak_to_peak_m: m.peak_to_peak_m,
+        force_ripple_n_rms: m.force_ripple_n_rms,
+        force_n: m.force_n,
+        penetration_m: m.penetration_m,
+        faulted: m.faulted,
     })
 }
 
@@ -346,6 +465,8 @@ pub struct Settings {
     pub duration_s: f64,
     /// Seed of the sensor noise.
     pub seed: u64,
+    /// Run the [`hand_check`] of every strategy too.
+    pub hand_checks: bool,
 }
 
 impl Settings {
@@ -399,6 +520,7 @@ impl Settings {
             stiffnesses_n_per_m: stiffnesses,
             duration_s: a.duration,
             seed: a.seed,
+            hand_checks: !a.no_hand_checks,
         })
     }
 }
@@ -438,6 +560,8 @@ pub struct Sweep {
     pub wall_s: f64,
     /// CPU time of the process, s.
     pub cpu_s: f64,
+    /// Every strategy coupled to the light and firm hands.
+    pub hands: Vec<HandCheck>,
 }
 
 fn cpu_time_s() -> f64 {
@@ -471,7 +595,16 @@ pub fn sweep(params: &Params, s: &Settings, progress: bool) -> Result<Sweep> {
         .iter()
         .flat_map(|sr| s.stiffnesses_n_per_m.iter().map(move |&k| sr.at(k)))
         .collect();
-    let total = grid.len() + series.len() * BISECTIONS as usize;
+    let hand_strategies: &[Strategy] = if s.hand_checks { &Strategy::ALL } else { &[] };
+    let hand_cases: Vec<(Strategy, Grip, bool)> = hand_strategies
+        .iter()
+        .flat_map(|&st| {
+            [Grip::Light, Grip::Firm]
+                .into_iter()
+                .flat_map(move |g| [(st, g, false), (st, g, true)])
+        })
+        .collect();
+    let total = grid.len() + series.len() * BISECTIONS as usize + hand_cases.len();
     let done = AtomicUsize::new(0);
     let tick = || {
         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -533,6 +666,14 @@ pub fn sweep(params: &Params, s: &Settings, progress: bool) -> Result<Sweep> {
             Ok((*sr, best_k, best, extra))
         })
         .collect::<Result<_>>()?;
+    let hands: Vec<HandCheck> = hand_cases
+        .par_iter()
+        .map(|&(st, g, pc)| {
+            let h = hand_check(params, st, g, pc, s.seed);
+            tick();
+            h
+        })
+        .collect::<Result<_>>()?;
     if progress {
         eprintln!();
     }
@@ -560,6 +701,7 @@ pub fn sweep(params: &Params, s: &Settings, progress: bool) -> Result<Sweep> {
         losses,
         wall_s: started.elapsed().as_secs_f64(),
         cpu_s: cpu_time_s() - cpu0,
+        hands,
     })
 }
 
@@ -627,6 +769,7 @@ impl Sweep {
                 "bisections": BISECTIONS,
             },
             "points": self.outcomes.iter().map(Outcome::json).collect::<Vec<_>>(),
+            "hand_checks": self.hands.iter().map(HandCheck::json).collect::<Vec<_>>(),
             "run_time_s": self.wall_s,
             "cpu_time_s": self.cpu_s,
             "png": png.display().to_string(),
@@ -673,6 +816,23 @@ impl Sweep {
         }
         let _ = writeln!(
             t,
+            "every strategy pressed on the wall by the hand (1 kHz, {HAND_CHECK_S} s; ripple N rms, p2p µm):"
+        );
+        for h in &self.hands {
+            let _ = writeln!(
+                t,
+                "  {:<16} {:<6} pc={:<5} {:<8} ripple {:.4}  p2p {:>7.1}  F {:.2} N",
+                h.strategy.name(),
+                h.grip.name(),
+                h.passivity,
+                if h.stable { "stable" } else { "UNSTABLE" },
+                h.force_ripple_n_rms,
+                h.peak_to_peak_m * 1e6,
+                h.force_n
+            );
+        }
+        let _ = writeln!(
+            t,
             "{} points in {:.1} s wall, {:.1} s CPU; map: {}",
             self.outcomes.len(),
             self.wall_s,
@@ -714,6 +874,7 @@ impl Sweep {
                 .map_err(|e| err(&e))?;
             chart
                 .configure_mesh()
+                .x_labels(5)
                 .x_desc("loop rate, Hz")
                 .y_desc("K, N/m")
                 .y_label_formatter(&|v| format!("{v:.0}"))
@@ -736,24 +897,27 @@ impl Sweep {
                 .iter()
                 .map(|&r| (r, self.losses.abbott_okamura_n_per_m(r)))
                 .collect();
+            let top = s.stiffnesses_n_per_m[s.stiffnesses_n_per_m.len() - 1];
+            let ceiling = vec![(r_lo, top), (r_hi, top)];
             let lines = [
+                ("largest K swept", RGBColor(150, 150, 150), ceiling, 1),
                 (
                     "stable, no passivity control",
                     RGBColor(0, 90, 200),
                     series(false),
-                    false,
+                    6,
                 ),
                 (
                     "stable, passivity control",
                     RGBColor(200, 40, 40),
                     series(true),
-                    false,
+                    2,
                 ),
-                ("Colgate 2b/T", RGBColor(60, 60, 60), colgate, true),
-                ("Abbott-Okamura", RGBColor(20, 150, 60), abbott, true),
+                ("Colgate 2b/T", RGBColor(60, 60, 60), colgate, 1),
+                ("Abbott-Okamura", RGBColor(20, 150, 60), abbott, 1),
             ];
-            for (label, colour, pts, dashed) in lines {
-                let style = ShapeStyle::from(colour).stroke_width(if dashed { 1 } else { 3 });
+            for (label, colour, pts, width) in lines {
+                let style = ShapeStyle::from(colour).stroke_width(width);
                 chart
                     .draw_series(LineSeries::new(pts.clone(), style))
                     .map_err(|e| err(&e))?
@@ -767,7 +931,7 @@ impl Sweep {
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(SeriesLabelPosition::LowerRight)
                 .label_font(("sans-serif", 13))
                 .draw()
                 .map_err(|e| err(&e))?;

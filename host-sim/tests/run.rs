@@ -53,6 +53,10 @@ fn impedance_walls_stop_the_platform_and_respect_the_supply() {
         "saturated_time_fraction",
         "rms_tracking_error_m",
         "real_time_factor",
+        "force_ripple_n_rms",
+        "reference_out_of_workspace_s",
+        "passivity_dissipated_j",
+        "fault_time_s",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
     }
@@ -156,4 +160,87 @@ fn bad_run_arguments_are_one_line_errors() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
+}
+
+/// The rendering goals of issue 11 on the walls scenario, for every
+/// strategy that renders the walls: penetration ≤ 2 mm, saturation ≤ 5 % of
+/// the run, handle-force ripple above 50 Hz ≤ 0.05 N rms in contact, no
+/// fault, the reference always inside the workspace.
+#[test]
+fn every_strategy_renders_the_walls_cleanly() {
+    for strategy in ["impedance", "admittance", "force", "modal"] {
+        let out = tmp(&format!("goal-{strategy}"));
+        let o = host_sim(&[
+            "--json",
+            "run",
+            "--strategy",
+            strategy,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{strategy}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let pen = &s["max_penetration_m"];
+        for side in ["horizontal", "vertical"] {
+            let p = pen[side].as_f64().unwrap();
+            assert!(p > 0.0 && p <= 2e-3, "{strategy}: {side} penetration {p}");
+        }
+        for side in ["horizontal", "vertical"] {
+            assert!(
+                s["contact_time_s"][side].as_f64().is_some(),
+                "{strategy} never touched the {side} wall"
+            );
+        }
+        let sat = s["saturated_time_fraction"].as_f64().unwrap();
+        assert!(sat <= 0.05, "{strategy}: saturation {sat}");
+        let ripple = s["force_ripple_n_rms"].as_f64().unwrap();
+        assert!(ripple <= 0.05, "{strategy}: ripple {ripple}");
+        assert!(
+            s["fault_time_s"].is_null(),
+            "{strategy}: fault at {}",
+            s["fault_time_s"]
+        );
+        assert_eq!(
+            s["reference_out_of_workspace_s"].as_f64(),
+            Some(0.0),
+            "{strategy}"
+        );
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
+
+/// The dissertation's force strategy (K_v = 80 kN/m, lead compensators)
+/// chatters on the ADC and encoder quanta: the metric sees it.
+#[test]
+fn the_dissertation_force_law_chatters_and_the_metrics_say_so() {
+    let out = tmp("force-dissertation");
+    let params = out.with_extension("toml");
+    std::fs::write(
+        &params,
+        "[control.force.virtual_mass]\nstiffness_n_per_m = 80000.0\ndamping_n_s_per_m = 100.0\n\
+         [[control.force.compensators]]\ngain = 220.0\nzero_time_constant_s = 0.002\npole_time_constant_s = 0.0003\n\
+         [[control.force.compensators]]\ngain = 220.0\nzero_time_constant_s = 0.002\npole_time_constant_s = 0.0003\n\
+         [[control.force.compensators]]\ngain = 220.0\nzero_time_constant_s = 0.0018\npole_time_constant_s = 0.0003\n",
+    )
+    .unwrap();
+    let o = host_sim(&[
+        "--json",
+        "--params",
+        params.to_str().unwrap(),
+        "run",
+        "--strategy",
+        "force",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(s["saturated_time_fraction"].as_f64().unwrap() > 0.3, "{s}");
+    assert!(s["force_ripple_n_rms"].as_f64().unwrap() > 0.1, "{s}");
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&params);
 }

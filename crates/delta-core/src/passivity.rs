@@ -52,7 +52,11 @@ pub struct PassivityParams<T> {
     /// Run the observer and the controller (default false: the
     /// dissertation's laws unchanged).
     pub enabled: bool,
-    /// Largest damping the controller adds, N·s/m (200).
+    /// Largest damping the controller adds, N·s/m (20: the filtered
+    /// velocity of one 46 µm encoder count at the wall is about 9 mm/s, so a
+    /// larger damper turns each count into a force step that is itself
+    /// ripple: with 200 N·s/m the light grip's stiffest stable wall at 1 kHz
+    /// fell from 42 to 32 kN/m in `host-sim stability`).
     pub max_damping_n_s_per_m: T,
     /// Credit the device's own losses (joint damping β |θ̇|² and dry
     /// friction n c |θ̇|) to the observer (default true; see the module
@@ -64,7 +68,7 @@ impl<T: Real> Default for PassivityParams<T> {
     fn default() -> Self {
         Self {
             enabled: false,
-            max_damping_n_s_per_m: real(200.0),
+            max_damping_n_s_per_m: real(20.0),
             credit_device_losses: true,
         }
     }
