@@ -783,7 +783,7 @@ pub struct VirtualMassParams<T> {
     /// The workspace box of the reference, per axis (base frame), rendered
     /// as walls with K_v and b_v on the virtual mass's own position, so the
     /// reference never leaves the box (not in the dissertation). Default
-    /// x, y ∈ [−0.02, 0.02] m, z ∈ [0.08, 0.12] m: every point of it is
+    /// x, y ∈ [−0.02, 0.02] m, z ∈ [0.082, 0.12] m: every point of it, and 1 mm beyond, is
     /// reachable with the joints inside the mechanical stops [0, 1.45] rad
     /// of the default device (checked by a test in host-sim).
     pub workspace: [AxisWalls<T>; 3],
@@ -834,7 +834,7 @@ impl<T: Real> VirtualMassParams<T> {
             lower_m: Some(real(lo)),
             upper_m: Some(real(hi)),
         };
-        [side(-0.02, 0.02), side(-0.02, 0.02), side(0.08, 0.12)]
+        [side(-0.02, 0.02), side(-0.02, 0.02), side(0.082, 0.12)]
     }
 
     /// Checks m_v > 0, K_v > 0, b_v ≥ 0, b_f ≥ 0, finite walls with
