@@ -285,7 +285,7 @@ fn press(
         theta_rad: [theta0.x as f32, theta0.y as f32, theta0.z as f32],
     };
     config.homing.home_on_boot = true;
-    let mut app = App::new(config).map_err(|e| HostError::input(format!("stability: {e}")))?;
+    let mut app = App::new(config).map_err(HostError::Config)?;
     let mut user = grip.user()?;
     let period_us = (1e6 / rate).round() as u64;
     let ticks = (duration_s * rate).round() as u64;
@@ -301,9 +301,12 @@ fn press(
         let out = app.tick(k * period_us, &sim.sensors());
         match app.state() {
             State::Idle if !enabled => {
-                app.handle(&Command::SelectStrategy(strategy))
-                    .and_then(|()| app.handle(&Command::Enable))
-                    .map_err(|e| HostError::input(format!("stability: enable: {e}")))?;
+                for command in [Command::SelectStrategy(strategy), Command::Enable] {
+                    app.handle(&command).map_err(|e| HostError::Refused {
+                        command,
+                        reason: e.refusal(),
+                    })?;
+                }
                 enabled = true;
             }
             State::Fault(_) => {

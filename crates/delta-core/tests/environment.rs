@@ -485,10 +485,13 @@ fn the_workspace_box_keeps_the_reference_inside() {
         let (x, _) = vm.step_at(&v3(0.3, 0.0, 0.0), &start, 1e-3);
         worst = worst.max(x.x);
     }
-    // Against the box wall at x = 0.02 m with K_v = 80 kN/m: 0.3/K_v beyond it.
-    assert!(worst < 0.02 + 0.3 / 8.0e4 + 1e-6, "{worst}");
+    // It reaches the box wall at x = 0.02 m at the 75 mm/s drift velocity:
+    // the impact overshoots by less than v √(m_v/K_v) = 0.12 mm (the
+    // undamped bound), then it rests 0.3/K_v beyond the wall.
+    let overshoot = 0.075 * (0.2f64 / 8.0e4).sqrt();
+    assert!(worst > 0.02 && worst < 0.02 + overshoot, "{worst}");
     assert!((vm.position_m().x - (0.02 + 0.3 / 8.0e4)).abs() < 1e-6);
-    // Without the box (the dissertation's mass) the same push runs 0.3 m/s²·… away.
+    // Without the box (the dissertation's mass) the same push runs it 3 m away in 1 s.
     let mut free = VirtualMass::new(VirtualMassParams::<f64>::dissertation(), start).unwrap();
     for _ in 0..1000 {
         free.step_at(&v3(0.3, 0.0, 0.0), &start, 1e-3);

@@ -244,8 +244,9 @@ fn encoded_sizes() {
     }
     assert!(host_frame(&sensor_worst).len() < 40);
     assert!(device_frame(&actuation_worst).len() < 40);
-    // 104 bytes of postcard + CRC + COBS + delimiter.
-    assert_eq!(device_frame(&telemetry_worst).len(), 110);
+    // 108 bytes of postcard + CRC + COBS + delimiter (104 before
+    // `passivity_dissipated_j`, an f32, was appended).
+    assert_eq!(device_frame(&telemetry_worst).len(), 114);
     assert!(device_frame(&telemetry_worst).len() <= MAX_FRAME);
     assert_eq!(host_frame(&HostMsg::Heartbeat).len(), 7);
 }
