@@ -25,6 +25,7 @@ pub mod plots;
 pub mod record;
 pub mod report;
 pub mod run;
+pub mod stability;
 pub mod view;
 
 pub use error::{HostError, LinkError};
@@ -98,5 +99,6 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
                 text,
             })
         }
+        Command::Stability(a) => stability::run(&params, a, !cli.json),
     }
 }

@@ -31,7 +31,7 @@ use crate::faults::{FaultSpec, Injection, MAX_RECOVERIES, STALL_WATCHDOG_MS};
 use crate::link::inject::Injected;
 use crate::link::{DeviceLink, InProcess, LinkSpec};
 use crate::params::Params;
-use crate::record::{self, Sample, Summary, Walls};
+use crate::record::{self, ReferenceWorkspace, RunContext, Sample, Summary, Walls};
 
 /// The scenarios (`--scenario`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -280,6 +280,8 @@ fn sample(k: u64, period_s: f64, truth: &Truth, t: &Telemetry) -> Sample {
         voltage_v: [0.0; 3],
         theta_rad: truth.theta_rad.into(),
         state: t.state,
+        force_handle_n: truth.measured_force_n.into(),
+        passivity_dissipated_j: t.passivity_dissipated_j,
     }
 }
 
@@ -484,6 +486,7 @@ pub fn simulate(
                 if k >= late_from {
                     extremes.late_max_speed_m_s = extremes.late_max_speed_m_s.max(speed);
                 }
+
                 if spec.progress {
                     let pct = (100 * k / total_ticks.max(1)) as u32;
                     if pct >= last_pct + 10 {
@@ -547,10 +550,6 @@ pub fn simulate(
         outcome.first_link_event_s = at(first.1);
         outcome.first_device_fault_s = at(first.2);
     }
-    let walls = Walls {
-        horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
-        vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
-    };
     let cpu_s = thread_cpu_time_s()
         .zip(cpu_started)
         .map(|(end, start)| end - start);
@@ -558,9 +557,7 @@ pub fn simulate(
     let mut summary = record::summarise(
         spec.strategy.name(),
         &samples,
-        &walls,
-        supply_v,
-        has_position_reference(spec.strategy),
+        &run_context(params, spec.strategy, supply_v),
         tick as f64 * period_s,
         started.elapsed().as_secs_f64(),
     );
@@ -579,6 +576,25 @@ pub fn simulate(
 pub fn thread_cpu_time_s() -> Option<f64> {
     let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_THREAD_CPUTIME_ID).ok()?;
     Some(t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
+}
+
+/// What the metrics of a run of `strategy` with `params` need: the walls of
+/// the scenario, the reachable workspace within the stops, the supply.
+pub fn run_context(params: &Params, strategy: Strategy, supply_v: f64) -> RunContext {
+    let spec = params.device_spec();
+    RunContext {
+        walls: Walls {
+            horizontal_z_m: f64::from(params.control.impedance.walls.horizontal_wall_z_m),
+            vertical_y_m: f64::from(params.control.impedance.walls.vertical_wall_y_m),
+        },
+        workspace: ReferenceWorkspace {
+            geometry: params.model().geometry,
+            lower_stop_rad: spec.lower_stop_rad,
+            upper_stop_rad: spec.upper_stop_rad,
+        },
+        supply_v,
+        has_position_reference: has_position_reference(strategy),
+    }
 }
 
 /// Writes `samples.csv`, `summary.json`, the plots and `index.html` (the
@@ -818,7 +834,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>7} {:>9} {:>8} {:>7} {:>7}",
+        "{:<15} {:>7} {:>7} {:>8} {:>8} {:>7} {:>6} {:>8} {:>8} {:>9} {:>7} {:>5} {:>6}",
         "strategy",
         "t_hor_s",
         "t_ver_s",
@@ -827,6 +843,8 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
         "max|U|V",
         "sat%",
         "rms_mm",
+        "ripple_N",
+        "ref_out_s",
         "fault_s",
         "RTF",
         "RTFcpu"
@@ -834,7 +852,7 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
     for (strategy, m) in results {
         let _ = writeln!(
             s,
-            "{:<12} {:>9} {:>9} {:>9.3} {:>9.3} {:>8.2} {:>7.2} {:>9} {:>8} {:>7.1} {:>7}",
+            "{:<15} {:>7} {:>7} {:>8.3} {:>8.3} {:>7.2} {:>6.2} {:>8} {:>8} {:>9.3} {:>7} {:>5.1} {:>6}",
             strategy.name(),
             opt_ms(m.contact_horizontal_s),
             opt_ms(m.contact_vertical_s),
@@ -844,6 +862,8 @@ pub fn comparison_table(results: &[(Strategy, Summary)]) -> String {
             m.saturated_time_fraction * 100.0,
             m.rms_tracking_error_m
                 .map_or("-".into(), |e| format!("{:.3}", e * 1e3)),
+            m.force_ripple_n_rms.map_or("-".into(), |r| format!("{r:.4}")),
+            m.reference_out_of_workspace_s,
             opt_ms(m.fault_time_s),
             m.real_time_factor,
             m.real_time_factor_cpu.map_or("-".into(), |r| format!("{r:.1}")),

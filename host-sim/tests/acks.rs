@@ -282,6 +282,7 @@ fn nonsense_telemetry_is_an_error_naming_the_field_and_the_tick() {
         fault_flags: 0,
         overruns: 0,
         faults_total: 0,
+        passivity_dissipated_j: 0.0,
     };
     let mut reply = frame(&hello);
     reply.extend(frame(&DeviceMsg::Actuation {

@@ -26,6 +26,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod mat3;
 pub mod motor;
+pub mod passivity;
 pub mod plant;
 pub mod sensor;
 pub mod trig;

@@ -192,6 +192,7 @@ fn encoded_sizes() {
         fault_flags: u32::MAX,
         overruns: u32::MAX,
         faults_total: u32::MAX,
+        passivity_dissipated_j: f32::MAX,
     });
     let hello = HostMsg::Hello {
         protocol_version: PROTOCOL_VERSION,
@@ -243,8 +244,9 @@ fn encoded_sizes() {
     }
     assert!(host_frame(&sensor_worst).len() < 40);
     assert!(device_frame(&actuation_worst).len() < 40);
-    // 104 bytes of postcard + CRC + COBS + delimiter.
-    assert_eq!(device_frame(&telemetry_worst).len(), 110);
+    // 108 bytes of postcard + CRC + COBS + delimiter (104 before
+    // `passivity_dissipated_j`, an f32, was appended).
+    assert_eq!(device_frame(&telemetry_worst).len(), 114);
     assert!(device_frame(&telemetry_worst).len() <= MAX_FRAME);
     assert_eq!(host_frame(&HostMsg::Heartbeat).len(), 7);
 }
