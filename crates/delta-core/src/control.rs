@@ -228,21 +228,30 @@ pub enum Strategy {
     ComputedTorque,
     /// PD with gravity compensation, course notes 9.2.
     PdGravity,
+    /// Host-rendered haptics: gravity compensation plus the Cartesian force
+    /// the host streams (rendered by the device app, `delta-controller`).
+    ForceCommand,
+    /// Device-rendered haptics of a scene the host uploads (the local
+    /// model, [`crate::scene`]; rendered by the device app,
+    /// `delta-controller`).
+    LocalModel,
 }
 
 impl Strategy {
     /// All strategies, in declaration order.
-    pub const ALL: [Strategy; 6] = [
+    pub const ALL: [Strategy; 8] = [
         Strategy::Impedance,
         Strategy::Admittance,
         Strategy::Force,
         Strategy::Modal,
         Strategy::ComputedTorque,
         Strategy::PdGravity,
+        Strategy::ForceCommand,
+        Strategy::LocalModel,
     ];
 
     /// Kebab-case name: "impedance", "admittance", "force", "modal",
-    /// "computed-torque", "pd-gravity".
+    /// "computed-torque", "pd-gravity", "force-command", "local-model".
     pub fn name(self) -> &'static str {
         match self {
             Self::Impedance => "impedance",
@@ -251,6 +260,8 @@ impl Strategy {
             Self::Modal => "modal",
             Self::ComputedTorque => "computed-torque",
             Self::PdGravity => "pd-gravity",
+            Self::ForceCommand => "force-command",
+            Self::LocalModel => "local-model",
         }
     }
 
@@ -259,9 +270,11 @@ impl Strategy {
         Self::ALL.iter().copied().find(|s| s.name() == name)
     }
 
-    /// True when this crate implements the strategy (currently all).
+    /// True when this crate implements the strategy ([`AnyController`]):
+    /// all but [`Strategy::ForceCommand`] and [`Strategy::LocalModel`],
+    /// whose input streams from the host and which the device app renders.
     pub fn is_implemented(self) -> bool {
-        true
+        !matches!(self, Self::ForceCommand | Self::LocalModel)
     }
 }
 
@@ -1232,6 +1245,7 @@ impl<T: Real> AnyController<T> {
                 motor,
                 SensorParams::default(),
             )?),
+            Strategy::ForceCommand | Strategy::LocalModel => return Err(ControlError::Unsupported(strategy)),
         })
     }
 

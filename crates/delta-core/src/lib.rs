@@ -26,6 +26,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod motor;
 pub mod plant;
+pub mod scene;
 pub mod sensor;
 pub mod validate;
 

@@ -101,7 +101,10 @@ fn strategy_names_round_trip() {
         "modal",
         "computed-torque",
         "pd-gravity",
+        "force-command",
+        "local-model",
     ];
+    assert_eq!(Strategy::ALL.len(), names.len());
     for (s, n) in Strategy::ALL.iter().zip(names) {
         assert_eq!(s.name(), n);
         assert_eq!(Strategy::from_name(n), Some(*s));
@@ -110,9 +113,17 @@ fn strategy_names_round_trip() {
     assert_eq!(Strategy::from_name("pd_gravity"), None);
     let (p, model, motor) = setup();
     for s in Strategy::ALL.iter() {
-        assert!(s.is_implemented());
-        assert_eq!(AnyController::new(*s, &p, model, motor).unwrap().strategy(), *s);
+        if s.is_implemented() {
+            assert_eq!(AnyController::new(*s, &p, model, motor).unwrap().strategy(), *s);
+        } else {
+            // Rendered by the device app from the host's stream.
+            assert_eq!(
+                AnyController::new(*s, &p, model, motor),
+                Err(delta_core::control::ControlError::Unsupported(*s))
+            );
+        }
     }
+    assert_eq!(Strategy::ALL.iter().filter(|s| !s.is_implemented()).count(), 2);
 }
 
 #[test]

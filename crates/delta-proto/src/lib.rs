@@ -68,6 +68,7 @@ pub mod decoder;
 pub mod error;
 pub mod fault;
 pub mod frame;
+pub mod haptic;
 pub mod io;
 pub mod message;
 pub mod param;
@@ -80,10 +81,12 @@ pub use command::{Command, Refusal};
 pub use decoder::{DecodeIter, Decoder, DecoderStats, DeviceDecoder, HostDecoder};
 pub use delta_core::control::Strategy;
 pub use error::ProtoError;
+pub use delta_core::scene::{Material, Object, Shape};
 pub use fault::FaultCode;
 pub use frame::{
     decode_frame, encode, encode_device, encode_host, CRC_LEN, MAX_FRAME, MAX_MESSAGE_LEN, MIN_PAYLOAD_LEN,
 };
+pub use haptic::{HapticState, SceneRefusal, Specs};
 pub use io::{Actuation, SensorFrame};
 pub use message::{
     BoardId, DeviceMsg, HostMsg, ProtocolVersion, WireMessage, OLDEST_COMPATIBLE, PROTOCOL_VERSION,

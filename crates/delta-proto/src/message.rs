@@ -12,6 +12,7 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use crate::command::{Command, Refusal};
 use crate::error::ProtoError;
 use crate::fault::FaultCode;
+use crate::haptic::{HapticState, SceneRefusal, Specs};
 use crate::io::{Actuation, SensorFrame};
 use crate::telemetry::Telemetry;
 
@@ -38,13 +39,18 @@ impl ProtocolVersion {
     }
 }
 
-/// The protocol version this crate implements: 1.1 (1.0 plus
-/// acknowledged commands, `ClearFault`, an explicit `Exit`, typed
-/// refusals, named payload structs).
-pub const PROTOCOL_VERSION: ProtocolVersion = ProtocolVersion { major: 1, minor: 1 };
+/// The protocol version this crate implements: 1.2 (1.1 plus the
+/// application modes: [`HostMsg::ForceCommand`], the local-model scene
+/// ([`HostMsg::SceneObject`], [`HostMsg::SceneCommit`]), the specifications
+/// record ([`HostMsg::SpecsRequest`], [`DeviceMsg::Specs`]) and the streamed
+/// [`DeviceMsg::State`]; the strategies `force-command` and `local-model`;
+/// the parameter `force-command-max-age`). 1.2 only appends variants.
+pub const PROTOCOL_VERSION: ProtocolVersion = ProtocolVersion { major: 1, minor: 2 };
 
 /// The oldest peer version this crate talks to: 1.1 (a 1.0 peer has a
-/// different message layout behind the same major version).
+/// different message layout behind the same major version; 1.2 appended
+/// variants only, so a 1.1 peer still reads every message it knows — the
+/// host API itself needs a 1.2 device and says so).
 pub const OLDEST_COMPATIBLE: ProtocolVersion = ProtocolVersion { major: 1, minor: 1 };
 
 /// The board a device runs on, reported in [`DeviceMsg::HelloReply`].
@@ -104,6 +110,38 @@ pub enum HostMsg {
     },
     /// Ends the session (the QEMU firmware exits).
     Exit,
+    /// Force command mode: the Cartesian force to render from the next
+    /// tick on (newest `seq` wins; not acknowledged: the device echoes the
+    /// newest `seq` in [`DeviceMsg::State`]). Protocol 1.2.
+    ForceCommand {
+        /// Command sequence number (the host increments it; wrapping; 0
+        /// means "none" in the echo, so start at 1).
+        seq: u32,
+        /// Force on the handle, base frame, N.
+        force_n: [f32; 3],
+    },
+    /// Local model: writes one object into the back buffer of the scene
+    /// (not acknowledged; a lost one is reported at the commit). 1.2.
+    SceneObject {
+        /// The scene generation this object belongs to.
+        generation: u32,
+        /// Its slot, `0..max_scene_objects`.
+        slot: u8,
+        /// The object.
+        object: delta_core::scene::Object<f32>,
+    },
+    /// Local model: slots `0..count` of `generation` become the scene the
+    /// device renders, switched between two ticks; answered by
+    /// [`DeviceMsg::SceneCommitted`] or [`DeviceMsg::SceneRefused`]
+    /// (a repeated commit is answered again without effect). 1.2.
+    SceneCommit {
+        /// The generation (the host increments it per scene; > 0).
+        generation: u32,
+        /// Objects in the scene.
+        count: u8,
+    },
+    /// Asks for the specifications record ([`DeviceMsg::Specs`]). 1.2.
+    SpecsRequest,
 }
 
 /// Device → host messages. **The variant order is the wire format.**
@@ -161,6 +199,27 @@ pub enum DeviceMsg {
         /// Code-specific detail (joint, axis or motor index; else 0).
         detail: u16,
     },
+    /// The device's state of one tick in the application modes (every tick
+    /// while the force-command or local-model strategy is Active; in
+    /// lockstep sessions between the tick's `Actuation` and `Telemetry`).
+    /// 1.2.
+    State(HapticState),
+    /// The scene `generation` is the one rendered from the next tick on.
+    /// 1.2.
+    SceneCommitted {
+        /// The generation committed.
+        generation: u32,
+    },
+    /// The scene `generation` was refused; the rendered scene is
+    /// unchanged. 1.2.
+    SceneRefused {
+        /// The generation refused.
+        generation: u32,
+        /// Why.
+        reason: SceneRefusal,
+    },
+    /// The specifications record. 1.2.
+    Specs(Specs),
 }
 
 mod sealed {
@@ -194,7 +253,7 @@ fn check_peer(peer: ProtocolVersion) -> Result<(), ProtoError> {
 }
 
 impl WireMessage for HostMsg {
-    const VARIANT_COUNT: u32 = 5;
+    const VARIANT_COUNT: u32 = 9;
 
     fn tag(&self) -> u32 {
         match self {
@@ -203,6 +262,10 @@ impl WireMessage for HostMsg {
             Self::Heartbeat => 2,
             Self::Sensors { .. } => 3,
             Self::Exit => 4,
+            Self::ForceCommand { .. } => 5,
+            Self::SceneObject { .. } => 6,
+            Self::SceneCommit { .. } => 7,
+            Self::SpecsRequest => 8,
         }
     }
 
@@ -215,7 +278,7 @@ impl WireMessage for HostMsg {
 }
 
 impl WireMessage for DeviceMsg {
-    const VARIANT_COUNT: u32 = 7;
+    const VARIANT_COUNT: u32 = 11;
 
     fn tag(&self) -> u32 {
         match self {
@@ -226,6 +289,10 @@ impl WireMessage for DeviceMsg {
             Self::Actuation { .. } => 4,
             Self::LinkError { .. } => 5,
             Self::Fault { .. } => 6,
+            Self::State(_) => 7,
+            Self::SceneCommitted { .. } => 8,
+            Self::SceneRefused { .. } => 9,
+            Self::Specs(_) => 10,
         }
     }
 

@@ -45,11 +45,14 @@ pub enum ParamId {
     /// [`ParamId::WatchdogTimeoutMs`]; while Active, no valid host frame for
     /// that long → brake and `Fault(LinkLost)`).
     LinkWatchdog = 15,
+    /// Force command mode: a command older than this ramps the force to
+    /// zero (and counts as stale), ms (10; 1 ≤ v ≤ 1000). Protocol 1.2.
+    ForceCommandMaxAgeMs = 16,
 }
 
 impl ParamId {
     /// All parameters, index = code.
-    pub const ALL: [ParamId; 16] = [
+    pub const ALL: [ParamId; 17] = [
         ParamId::WallStiffnessPerM,
         ParamId::WallDampingSPerM,
         ParamId::HorizontalWallZM,
@@ -66,6 +69,7 @@ impl ParamId {
         ParamId::ComputedTorqueKdPerS,
         ParamId::HomingVoltageV,
         ParamId::LinkWatchdog,
+        ParamId::ForceCommandMaxAgeMs,
     ];
 
     /// The numeric code (`as u8`).
@@ -93,6 +97,7 @@ impl ParamId {
             Self::ComputedTorqueKdPerS => "computed-torque-kd",
             Self::HomingVoltageV => "homing-voltage",
             Self::LinkWatchdog => "link-watchdog",
+            Self::ForceCommandMaxAgeMs => "force-command-max-age",
         }
     }
 
@@ -106,7 +111,7 @@ impl ParamId {
             Self::VirtualStiffnessNPerM => "N/m",
             Self::VirtualDampingNSPerM => "N*s/m",
             Self::VoltageLimitV | Self::HomingVoltageV => "V",
-            Self::WatchdogTimeoutMs => "ms",
+            Self::WatchdogTimeoutMs | Self::ForceCommandMaxAgeMs => "ms",
             Self::GravityCompensation | Self::LinkWatchdog => "",
             Self::PdKpNmPerRad => "N*m/rad",
             Self::PdKdNmSPerRad => "N*m*s/rad",

@@ -2,9 +2,9 @@
 //! reference framer for hand-made payloads.
 
 use delta_proto::{
-    encode_device, encode_host, Actuation, BoardId, Command, DeviceMsg, FaultCode, HostMsg, ParamId,
-    ProtocolVersion, Refusal, SensorFrame, StateId, Telemetry, MAX_FRAME, OLDEST_COMPATIBLE,
-    PROTOCOL_VERSION,
+    encode_device, encode_host, Actuation, BoardId, Command, DeviceMsg, FaultCode, HapticState, HostMsg,
+    Material, Object, ParamId, ProtocolVersion, Refusal, SceneRefusal, SensorFrame, Shape, Specs, StateId,
+    Telemetry, MAX_FRAME, OLDEST_COMPATIBLE, PROTOCOL_VERSION,
 };
 use proptest::prelude::*;
 
@@ -150,6 +150,105 @@ pub fn host_msg() -> impl Strategy<Value = HostMsg> {
         Just(HostMsg::Heartbeat),
         (any::<u32>(), sensor_frame()).prop_map(|(seq, frame)| HostMsg::Sensors { seq, frame }),
         Just(HostMsg::Exit),
+        (any::<u32>(), f32x3()).prop_map(|(seq, force_n)| HostMsg::ForceCommand { seq, force_n }),
+        (any::<u32>(), any::<u8>(), scene_object()).prop_map(|(generation, slot, object)| {
+            HostMsg::SceneObject {
+                generation,
+                slot,
+                object,
+            }
+        }),
+        (any::<u32>(), any::<u8>()).prop_map(|(generation, count)| HostMsg::SceneCommit { generation, count }),
+        Just(HostMsg::SpecsRequest),
+    ]
+}
+
+/// Any scene object (arbitrary f32 bits).
+pub fn scene_object() -> impl Strategy<Value = Object<f32>> {
+    let shape = prop_oneof![
+        (f32x3(), f32x3()).prop_map(|(point_m, normal)| Shape::Plane { point_m, normal }),
+        (f32x3(), any_f32()).prop_map(|(centre_m, radius_m)| Shape::Sphere { centre_m, radius_m }),
+        (f32x3(), f32x3()).prop_map(|(centre_m, half_extents_m)| Shape::Box {
+            centre_m,
+            half_extents_m
+        }),
+    ];
+    (shape, f32x3()).prop_map(|(shape, [k, b, mu])| Object {
+        shape,
+        material: Material {
+            stiffness_n_per_m: k,
+            damping_n_s_per_m: b,
+            friction: mu,
+        },
+    })
+}
+
+pub fn haptic_state() -> impl Strategy<Value = HapticState> {
+    (
+        (any::<u32>(), any::<u64>(), f32x3(), f32x3()),
+        (f32x3(), f32x3(), state_id(), any::<u32>()),
+        (any::<u32>(), any::<u32>(), any::<u32>(), any::<u32>(), any::<u8>()),
+    )
+        .prop_map(
+            |(
+                (seq, time_us, x_m, x_dot_m_per_s),
+                (force_n, applied_force_n, state, fault_flags),
+                (command_seq, command_age_us, stale_count, scene_generation, flags),
+            )| HapticState {
+                seq,
+                time_us,
+                x_m,
+                x_dot_m_per_s,
+                force_n,
+                applied_force_n,
+                state,
+                fault_flags,
+                command_seq,
+                command_age_us,
+                stale_count,
+                scene_generation,
+                flags,
+            },
+        )
+}
+
+pub fn specs() -> impl Strategy<Value = Specs> {
+    (
+        (any::<[u8; 24]>(), any::<[u8; 3]>(), any_f32(), f32x3()),
+        (any_f32(), any_f32(), any_f32(), any_f32(), any_f32(), any::<u8>()),
+    )
+        .prop_map(
+            |(
+                (model_name, firmware_version, loop_rate_hz, workspace_centre_m),
+                (
+                    workspace_radius_m,
+                    max_force_n,
+                    max_stiffness_n_per_m,
+                    max_damping_n_s_per_m,
+                    max_command_age_ms,
+                    max_scene_objects,
+                ),
+            )| Specs {
+                model_name,
+                firmware_version,
+                loop_rate_hz,
+                workspace_centre_m,
+                workspace_radius_m,
+                max_force_n,
+                max_stiffness_n_per_m,
+                max_damping_n_s_per_m,
+                max_command_age_ms,
+                max_scene_objects,
+            },
+        )
+}
+
+pub fn scene_refusal() -> impl Strategy<Value = SceneRefusal> {
+    prop_oneof![
+        any::<u8>().prop_map(|max| SceneRefusal::TooMany { max }),
+        any::<u8>().prop_map(|slot| SceneRefusal::Missing { slot }),
+        any::<u8>().prop_map(|slot| SceneRefusal::Invalid { slot }),
+        any::<u32>().prop_map(|current| SceneRefusal::Outdated { current }),
     ]
 }
 
@@ -211,5 +310,10 @@ pub fn device_msg() -> impl Strategy<Value = DeviceMsg> {
         }),
         any::<u32>().prop_map(|errors| DeviceMsg::LinkError { errors }),
         (fault_code(), any::<u16>()).prop_map(|(code, detail)| DeviceMsg::Fault { code, detail }),
+        haptic_state().prop_map(DeviceMsg::State),
+        any::<u32>().prop_map(|generation| DeviceMsg::SceneCommitted { generation }),
+        (any::<u32>(), scene_refusal())
+            .prop_map(|(generation, reason)| DeviceMsg::SceneRefused { generation, reason }),
+        specs().prop_map(DeviceMsg::Specs),
     ]
 }

@@ -88,14 +88,21 @@ proptest! {
 #[test]
 fn variant_counts_are_exact() {
     // The last variant of each set carries tag VARIANT_COUNT - 1.
-    let last_host = HostMsg::Exit;
+    let last_host = HostMsg::SpecsRequest;
     assert_eq!(last_host.tag(), HostMsg::VARIANT_COUNT - 1);
     assert_eq!(host_frame(&last_host)[1], (HostMsg::VARIANT_COUNT - 1) as u8);
-    let last_device = DeviceMsg::Fault {
-        code: FaultCode::LinkLost,
-        detail: 0,
-    };
+    let last_device = DeviceMsg::Specs(delta_proto::Specs::default());
     assert_eq!(last_device.tag(), DeviceMsg::VARIANT_COUNT - 1);
+    // 1.2 appended: the 1.1 messages keep their tags.
+    assert_eq!(HostMsg::Exit.tag(), 4);
+    assert_eq!(
+        DeviceMsg::Fault {
+            code: FaultCode::LinkLost,
+            detail: 0
+        }
+        .tag(),
+        6
+    );
 }
 
 #[test]
@@ -109,7 +116,9 @@ fn names_round_trip_and_wire_index_is_repr() {
             "force",
             "modal",
             "computed-torque",
-            "pd-gravity"
+            "pd-gravity",
+            "force-command",
+            "local-model"
         ]
     );
     for (i, s) in Strategy::ALL.iter().enumerate() {
@@ -225,7 +234,57 @@ fn encoded_sizes() {
         detail: u16::MAX,
     };
 
+    let force_worst = HostMsg::ForceCommand {
+        seq: u32::MAX,
+        force_n: [f32::MAX; 3],
+    };
+    let object_worst = HostMsg::SceneObject {
+        generation: u32::MAX,
+        slot: u8::MAX,
+        object: delta_proto::Object {
+            shape: delta_proto::Shape::Box {
+                centre_m: [f32::MAX; 3],
+                half_extents_m: [f32::MAX; 3],
+            },
+            material: delta_proto::Material {
+                stiffness_n_per_m: f32::MAX,
+                damping_n_s_per_m: f32::MAX,
+                friction: f32::MAX,
+            },
+        },
+    };
+    let state_worst = DeviceMsg::State(delta_proto::HapticState {
+        seq: u32::MAX,
+        time_us: u64::MAX,
+        x_m: [f32::MAX; 3],
+        x_dot_m_per_s: [f32::MAX; 3],
+        force_n: [f32::MAX; 3],
+        applied_force_n: [f32::MAX; 3],
+        state: StateId::Fault,
+        fault_flags: u32::MAX,
+        command_seq: u32::MAX,
+        command_age_us: u32::MAX,
+        stale_count: u32::MAX,
+        scene_generation: u32::MAX,
+        flags: u8::MAX,
+    });
+    let specs_worst = DeviceMsg::Specs(delta_proto::Specs {
+        model_name: [0xFF; 24],
+        firmware_version: [0xFF; 3],
+        loop_rate_hz: f32::MAX,
+        workspace_centre_m: [f32::MAX; 3],
+        workspace_radius_m: f32::MAX,
+        max_force_n: f32::MAX,
+        max_stiffness_n_per_m: f32::MAX,
+        max_damping_n_s_per_m: f32::MAX,
+        max_command_age_ms: f32::MAX,
+        max_scene_objects: u8::MAX,
+    });
     let sizes = [
+        ("ForceCommand worst", host_frame(&force_worst).len()),
+        ("SceneObject worst", host_frame(&object_worst).len()),
+        ("State worst", device_frame(&state_worst).len()),
+        ("Specs worst", device_frame(&specs_worst).len()),
         ("Sensors worst", host_frame(&sensor_worst).len()),
         ("Sensors typical", host_frame(&sensor_typical).len()),
         ("Actuation worst", device_frame(&actuation_worst).len()),
@@ -247,6 +306,17 @@ fn encoded_sizes() {
     assert_eq!(device_frame(&telemetry_worst).len(), 110);
     assert!(device_frame(&telemetry_worst).len() <= MAX_FRAME);
     assert_eq!(host_frame(&HostMsg::Heartbeat).len(), 7);
+    // 1 + 5 + 12 bytes of postcard + CRC + COBS + delimiter.
+    assert_eq!(host_frame(&force_worst).len(), 24);
+    for frame in [
+        host_frame(&object_worst),
+        device_frame(&state_worst),
+        device_frame(&specs_worst),
+    ] {
+        assert!(frame.len() <= MAX_FRAME, "{} bytes", frame.len());
+    }
+    // 91 bytes of postcard + CRC + COBS + delimiter.
+    assert_eq!(device_frame(&state_worst).len(), 97);
 }
 
 #[test]
