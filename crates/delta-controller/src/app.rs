@@ -33,11 +33,17 @@ use delta_core::control::{
 };
 use delta_core::nalgebra::Vector3;
 use delta_core::KinematicsError;
-use delta_proto::{Actuation, Command, FaultCode, ParamId, Refusal, SensorFrame, StateId, Telemetry};
+use delta_proto::haptic::{FLAG_HOMED, FLAG_SATURATED, FLAG_STALE};
+use delta_proto::{
+    Actuation, Command, FaultCode, HapticState, Object, ParamId, Refusal, SceneRefusal, SensorFrame, Specs,
+    StateId, Telemetry,
+};
 
 use crate::config::{Config, ConfigError, HomingMode};
 use crate::estimator::{Estimate, Estimator};
+use crate::force_command::{render_force, Commanded, ForceInput};
 use crate::limits::Monitor;
+use crate::local_model::LocalModel;
 
 /// Phase of the homing procedure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -333,7 +339,8 @@ enum Mode {
     Idle,
     Active {
         strategy: Strategy,
-        controller: AnyController<f32>,
+        /// `None`: an application mode, rendered from the host's input.
+        controller: Option<AnyController<f32>>,
     },
     Fault(FaultKind),
 }
@@ -388,7 +395,7 @@ enum Action {
     Select(Strategy),
     Enable {
         strategy: Strategy,
-        controller: AnyController<f32>,
+        controller: Option<AnyController<f32>>,
     },
     AlreadyActive,
     Disable,
@@ -397,7 +404,7 @@ enum Action {
     Configure {
         config: Config,
         /// The rebuilt law of the strategy that was Active at prepare time.
-        controller: Option<(Strategy, AnyController<f32>)>,
+        controller: Option<(Strategy, Option<AnyController<f32>>)>,
     },
     ClearFault,
     Nothing,
@@ -456,12 +463,18 @@ impl Planner {
         Ok(Pending { action })
     }
 
+    /// The law of `strategy`; `None` for the application modes (the app
+    /// renders them, [`crate::force_command`], [`crate::local_model`]).
     fn build(
         &self,
         strategy: Strategy,
         params: &ControlParams<f32>,
-    ) -> Result<AnyController<f32>, CommandError> {
+    ) -> Result<Option<AnyController<f32>>, CommandError> {
+        if !strategy.is_implemented() {
+            return Ok(None);
+        }
         AnyController::new(strategy, params, self.config.model, self.config.spec.motor)
+            .map(Some)
             .map_err(CommandError::Control)
     }
 
@@ -496,6 +509,16 @@ impl Planner {
             }
             ParamId::LinkWatchdog => {
                 config.require_heartbeat = v != 0.0;
+                return Ok(Action::Configure {
+                    config,
+                    controller: None,
+                });
+            }
+            ParamId::ForceCommandMaxAgeMs => {
+                if !(1.0..=1000.0).contains(&v) {
+                    return Err(bad);
+                }
+                config.force_command.max_age_ms = v;
                 return Ok(Action::Configure {
                     config,
                     controller: None,
@@ -557,6 +580,28 @@ pub struct App {
     seq: u32,
     overruns: u32,
     fault_flags: u32,
+    force_input: ForceInput,
+    local_model: LocalModel,
+    /// What the application mode rendered this tick.
+    applied: Applied,
+    haptic: HapticState,
+    specs: Specs,
+}
+
+/// The force an application mode rendered in a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Applied {
+    force_n: Vector3<f32>,
+    saturated: bool,
+    stale: bool,
+}
+
+impl Applied {
+    const NONE: Applied = Applied {
+        force_n: Vector3::new(0.0, 0.0, 0.0),
+        saturated: false,
+        stale: false,
+    };
 }
 
 impl App {
@@ -583,8 +628,64 @@ impl App {
             seq: 0,
             overruns: 0,
             fault_flags: 0,
+            force_input: ForceInput::default(),
+            local_model: LocalModel::default(),
+            applied: Applied::NONE,
+            haptic: HapticState {
+                seq: 0,
+                time_us: 0,
+                x_m: [0.0; 3],
+                x_dot_m_per_s: [0.0; 3],
+                force_n: [0.0; 3],
+                applied_force_n: [0.0; 3],
+                state: StateId::Boot,
+                fault_flags: 0,
+                command_seq: 0,
+                command_age_us: u32::MAX,
+                stale_count: 0,
+                scene_generation: 0,
+                flags: 0,
+            },
+            specs: crate::specs::specs(&config),
             config,
         })
+    }
+
+    /// Force command mode: takes the host's force command `seq` (newest
+    /// wins; older, repeated or non-finite ones are ignored and give
+    /// false). It is rendered from the next tick on. Cheap.
+    pub fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> bool {
+        self.force_input.accept(seq, force_n)
+    }
+
+    /// Local model: writes `object` of `generation` into back slot `slot`
+    /// (false: no such slot). Cheap.
+    pub fn scene_object(&mut self, generation: u32, slot: u8, object: Object<f32>) -> bool {
+        self.local_model.write(generation, slot, object)
+    }
+
+    /// Local model: slots `0..count` of `generation` become the rendered
+    /// scene at the next tick ([`LocalModel::commit`]).
+    pub fn commit_scene(&mut self, generation: u32, count: u8) -> Result<(), SceneRefusal> {
+        self.local_model.commit(generation, count)
+    }
+
+    /// The local model (the rendered scene and its generation).
+    pub fn local_model(&self) -> &LocalModel {
+        &self.local_model
+    }
+
+    /// The specifications record ([`crate::specs`], computed at
+    /// construction).
+    pub fn specs(&self) -> Specs {
+        self.specs
+    }
+
+    /// The application-mode state of the last tick (position, velocity,
+    /// forces, the newest command's number and age, the stale count, the
+    /// scene generation).
+    pub fn haptic_state(&self) -> HapticState {
+        self.haptic
     }
 
     /// The configuration (with the run-time parameters applied).
@@ -762,6 +863,9 @@ impl App {
         }
         let est = self.estimator.update(frame, self.homed);
         let m = est.measurement;
+        self.local_model.switch();
+        let commanded = self.force_input.tick(now_us, &self.config.force_command);
+        self.applied = Applied::NONE;
         let limits = self.config.limits;
         let period_s = self.config.period_s();
         let rad_per_count = self.config.spec.rad_per_count();
@@ -792,7 +896,7 @@ impl App {
                 HomingPhase::Move => motion.and_then(|()| self.homing_move(h, now_us, &est)),
             },
             Mode::Idle => motion.map(|()| Step::zero(&m)),
-            Mode::Active { .. } => motion.and_then(|()| self.active(now_us, &est)),
+            Mode::Active { .. } => motion.and_then(|()| self.active(now_us, &est, &commanded)),
             Mode::Fault(_) => Ok(Step::zero(&m)),
         });
         let step = match step {
@@ -842,6 +946,7 @@ impl App {
             overruns: self.overruns,
             faults_total: self.faults_total,
         };
+        self.haptic = self.haptic_of(&telemetry, &m, faulted);
         self.seq = self.seq.wrapping_add(1);
         Outputs { actuation, telemetry }
     }
@@ -957,7 +1062,72 @@ impl App {
         })
     }
 
-    fn active(&mut self, now_us: u64, est: &Estimate) -> Result<Step, FaultKind> {
+    fn haptic_of(&self, t: &Telemetry, m: &Measurement<f32>, faulted: bool) -> HapticState {
+        let applied = if faulted { Applied::NONE } else { self.applied };
+        let flags = [
+            (applied.saturated, FLAG_SATURATED),
+            (applied.stale, FLAG_STALE),
+            (self.homed, FLAG_HOMED),
+        ]
+        .iter()
+        .fold(0, |f, &(on, bit)| if on { f | bit } else { f });
+        HapticState {
+            seq: t.seq,
+            time_us: t.time_us,
+            x_m: t.x_m,
+            x_dot_m_per_s: m.x_dot_m_per_s.into(),
+            force_n: t.force_n,
+            applied_force_n: applied.force_n.into(),
+            state: t.state,
+            fault_flags: t.fault_flags,
+            command_seq: self.force_input.seq(),
+            command_age_us: self.force_input.age_us(t.time_us),
+            stale_count: self.force_input.stale_count(),
+            scene_generation: self.local_model.generation(),
+            flags,
+        }
+    }
+
+    /// The application modes' tick: the command's (or the scene's) force
+    /// through the shared output stage ([`render_force`]).
+    fn application(
+        &mut self,
+        strategy: Strategy,
+        est: &Estimate,
+        commanded: &Commanded,
+    ) -> Result<Step, FaultKind> {
+        let m = &est.measurement;
+        let (force, stale) = match strategy {
+            Strategy::LocalModel => (
+                self.local_model
+                    .force_n(&m.configuration.x_m, &m.x_dot_m_per_s),
+                false,
+            ),
+            _ => (commanded.force_n, commanded.stale),
+        };
+        let r = render_force(
+            &m.configuration,
+            &m.theta_dot_rad_per_s,
+            &force,
+            self.config.control.gravity_compensation,
+            &self.config.model,
+            &self.config.spec,
+            &self.config.limits,
+        )
+        .map_err(|e| FaultKind::Control(ControlError::Dynamics(e)))?;
+        self.applied = Applied {
+            force_n: r.force_n,
+            saturated: r.saturated,
+            stale,
+        };
+        Ok(Step {
+            voltage_v: r.voltage_v,
+            reference_x_m: m.configuration.x_m,
+            reference_force_n: force,
+        })
+    }
+
+    fn active(&mut self, now_us: u64, est: &Estimate, commanded: &Commanded) -> Result<Step, FaultKind> {
         let timeout = self.config.watchdog_timeout_ms;
         if self.config.require_heartbeat
             && timeout > 0
@@ -966,8 +1136,12 @@ impl App {
             return Err(FaultKind::LinkLost);
         }
         let dt = self.config.period_s();
-        let Mode::Active { controller, .. } = &mut self.mode else {
+        let Mode::Active { strategy, controller } = &mut self.mode else {
             return Ok(Step::zero(&est.measurement));
+        };
+        let strategy = *strategy;
+        let Some(controller) = controller else {
+            return self.application(strategy, est, commanded);
         };
         let cmd = controller
             .step(&est.measurement, dt)

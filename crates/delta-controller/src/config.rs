@@ -10,6 +10,7 @@ use delta_core::filters::{DerivativeEstimator, FilterError};
 use delta_core::validate::{self, Invalid, Requirement};
 use delta_proto::{DeviceSpec, SpecError};
 
+use crate::force_command::ForceCommandConfig;
 use crate::limits::Limits;
 
 /// How the encoders are referenced (their counts are relative).
@@ -120,6 +121,8 @@ pub struct Config {
     pub model: DeltaModel<f32>,
     /// Parameters of the control laws.
     pub control: ControlParams<f32>,
+    /// The force command mode (command age, stale ramp).
+    pub force_command: ForceCommandConfig,
 }
 
 impl Default for Config {
@@ -198,6 +201,7 @@ impl Config {
             initial_strategy: Strategy::Impedance,
             model,
             control,
+            force_command: ForceCommandConfig::default(),
         }
     }
 
@@ -220,6 +224,7 @@ impl Config {
         self.model.validate().map_err(ConfigError::Model)?;
         self.control.validate().map_err(ConfigError::Control)?;
         self.limits.validate(self.spec.motor.supply_v)?;
+        self.force_command.validate()?;
         let h = &self.homing;
         validate::in_range(
             "homing.voltage_v",

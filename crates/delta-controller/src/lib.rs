@@ -16,6 +16,11 @@
 //! * [`Device`]: [`App`] wired to hardware through [`hal`] (firmware).
 //! * [`session`]: the device side of a protocol session (QEMU firmware,
 //!   host tests).
+//! * The application modes ([`delta_core::control::Strategy::ForceCommand`]
+//!   and [`delta_core::control::Strategy::LocalModel`]): [`force_command`]
+//!   (the host's force stream, its age, the shared output stage),
+//!   [`local_model`] (the double-buffered scene), [`specs`] (the
+//!   specifications record).
 //!
 //! The scalar is `f32` (the MCU's type); the same code runs in the firmware
 //! and in host simulation, deterministically.
@@ -26,12 +31,17 @@ pub mod app;
 pub mod config;
 pub mod device;
 pub mod estimator;
+pub mod force_command;
 pub mod hal;
 pub mod limits;
+pub mod local_model;
 pub mod session;
+pub mod specs;
 
 pub use app::{App, CommandError, FaultKind, HomingPhase, Outputs, Pending, Planner, State};
 pub use config::{Config, ConfigError, HomingConfig, HomingMode};
 pub use device::Device;
 pub use estimator::{counts_to_rad, Estimate, Estimator};
+pub use force_command::{ForceCommandConfig, ForceInput};
 pub use limits::{Limits, Monitor, ThermalModel};
+pub use local_model::LocalModel;

@@ -9,9 +9,13 @@
 //! | `Hello` (any version) | `HelloReply` (also used by the host as a barrier); a version this build does not support is answered too, so the host can report it |
 //! | `Command { seq, command }` | `Applied { seq, command }` or `Refused { seq, command, reason }`; a repeated `seq` is answered from the cache without applying the command again |
 //! | `Heartbeat` | nothing (restarts the watchdog) |
-//! | `Sensors { seq, frame }` | `Actuation { seq, .. }` then `Telemetry` of that tick |
+//! | `Sensors { seq, frame }` | `Actuation { seq, .. }`, then `State` of that tick while an application mode (force-command, local-model) is Active, then `Telemetry` of that tick |
 //! | `Sensors` with the seq of the last tick | the same two frames again, without ticking (retransmission) |
 //! | `Exit` | nothing: the session ends ([`Event::Exit`]) |
+//! | `ForceCommand { seq, force_n }` | nothing (rendered from the next tick; `State` echoes the newest `seq`) |
+//! | `SceneObject { generation, slot, object }` | nothing; `SceneRefused { TooMany }` for a slot that does not exist |
+//! | `SceneCommit { generation, count }` | `SceneCommitted { generation }` or `SceneRefused { generation, reason }` (a repeat is answered again) |
+//! | `SpecsRequest` | `Specs` |
 //! | a frame that does not decode | `LinkError { errors }` (undecodable frames so far) |
 //!
 //! A sensor frame ticks the app at `now_us = seq × period_us`
@@ -24,7 +28,7 @@ use delta_proto::{
 
 use crate::app::App;
 use crate::config::{Config, ConfigError};
-use delta_proto::StateId;
+use delta_proto::{StateId, Strategy};
 
 /// Firmware version reported in `HelloReply` (this crate's version).
 pub const FIRMWARE_VERSION: [u8; 3] = [0, 2, 0];
@@ -84,7 +88,7 @@ pub struct SessionStats {
     pub link_watchdog: u32,
 }
 
-const REPLY_CAP: usize = 2 * MAX_FRAME;
+const REPLY_CAP: usize = 3 * MAX_FRAME;
 
 /// The device side of a session (see the module documentation): feed it
 /// the bytes read from the host, it runs the [`App`] and sends the replies
@@ -259,6 +263,28 @@ impl Session {
                 }
             }
             HostMsg::Exit => return Event::Exit,
+            HostMsg::ForceCommand { seq, force_n } => {
+                self.app.force_command(seq, force_n);
+            }
+            HostMsg::SceneObject {
+                generation,
+                slot,
+                object,
+            } => {
+                if !self.app.scene_object(generation, slot, object) {
+                    let max = delta_core::scene::MAX_OBJECTS as u8;
+                    let reason = delta_proto::SceneRefusal::TooMany { max };
+                    Self::send_msg(port, &DeviceMsg::SceneRefused { generation, reason });
+                }
+            }
+            HostMsg::SceneCommit { generation, count } => {
+                let reply = match self.app.commit_scene(generation, count) {
+                    Ok(()) => DeviceMsg::SceneCommitted { generation },
+                    Err(reason) => DeviceMsg::SceneRefused { generation, reason },
+                };
+                Self::send_msg(port, &reply);
+            }
+            HostMsg::SpecsRequest => Self::send_msg(port, &DeviceMsg::Specs(self.app.specs())),
         }
         Event::Continue
     }
@@ -275,7 +301,15 @@ impl Session {
             seq,
             actuation: out.actuation,
         };
-        for msg in [actuation, DeviceMsg::Telemetry(out.telemetry)] {
+        let application = matches!(
+            self.app.state(),
+            crate::State::Active(Strategy::ForceCommand | Strategy::LocalModel)
+        );
+        let state = application.then(|| DeviceMsg::State(self.app.haptic_state()));
+        for msg in [Some(actuation), state, Some(DeviceMsg::Telemetry(out.telemetry))]
+            .into_iter()
+            .flatten()
+        {
             let rest = self.reply.get_mut(self.reply_len..).unwrap_or(&mut []);
             if let Ok(frame) = encode_device(&msg, rest) {
                 self.reply_len += frame.len();

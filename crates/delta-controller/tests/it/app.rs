@@ -377,7 +377,22 @@ fn parameters_are_validated_and_applied() {
     .unwrap();
     assert_eq!(app.control_params().impedance.walls.stiffness_per_m, 5.0e4);
     assert_eq!(ParamId::try_from(14), Ok(ParamId::HomingVoltageV));
-    assert_eq!(ParamId::try_from(16), Err(16));
+    assert_eq!(ParamId::try_from(16), Ok(ParamId::ForceCommandMaxAgeMs));
+    assert_eq!(ParamId::try_from(17), Err(17));
+    for bad in [0.5, 1001.0, f32::NAN] {
+        assert!(app
+            .handle(&Command::SetParameter {
+                id: ParamId::ForceCommandMaxAgeMs,
+                value: bad
+            })
+            .is_err());
+    }
+    app.handle(&Command::SetParameter {
+        id: ParamId::ForceCommandMaxAgeMs,
+        value: 25.0,
+    })
+    .unwrap();
+    assert_eq!(app.config().force_command.max_age_ms, 25.0);
     // A 0.1 V limit clamps the gravity holding voltage.
     app.handle(&Command::SetParameter {
         id: ParamId::VoltageLimitV,

@@ -4,6 +4,7 @@
 #![allow(clippy::field_reassign_with_default, clippy::needless_range_loop)]
 
 mod app;
+mod application;
 mod common;
 mod hal;
 mod homing;
