@@ -21,6 +21,11 @@
 //!   Telemetry is validated: a non-finite field is an error naming the
 //!   field and the tick.
 //! * Streaming ([`Client::next_telemetry`], [`Client::heartbeat`]).
+//! * Application modes (protocol 1.2): [`Client::force_command`] (not
+//!   acknowledged; the device echoes the newest number in its `State`),
+//!   [`Client::last_state`] (the newest `State` seen by any wait),
+//!   [`Client::upload_scene`] (objects, then an acknowledged commit),
+//!   [`Client::specs`].
 //!
 //! Reads must time out (return `WouldBlock`/`TimedOut` after a short poll)
 //! so deadlines are checked; every stream here does.
@@ -29,8 +34,9 @@ use std::io::{self, Read, Write};
 use std::time::{Duration, Instant};
 
 use delta_proto::{
-    encode_host, Actuation, BoardId, Command, DecoderStats, DeviceDecoder, DeviceMsg, FaultCode, HostMsg,
-    ProtoError, ProtocolVersion, SensorFrame, Telemetry, MAX_FRAME, PROTOCOL_VERSION,
+    encode_host, Actuation, BoardId, Command, DecoderStats, DeviceDecoder, DeviceMsg, FaultCode, HapticState,
+    HostMsg, Object, ProtoError, ProtocolVersion, SceneRefusal, SensorFrame, Specs, Telemetry, MAX_FRAME,
+    PROTOCOL_VERSION,
 };
 
 use crate::error::{HostError, LinkError};
@@ -144,6 +150,7 @@ pub struct Client<S> {
     stats: LinkStats,
     faults: Vec<(FaultCode, u16)>,
     name: String,
+    last_state: Option<HapticState>,
 }
 
 /// A telemetry field that must be finite, by name.
@@ -202,6 +209,7 @@ impl<S: Transport> Client<S> {
             stats: LinkStats::default(),
             faults: Vec::new(),
             name: name.to_owned(),
+            last_state: None,
         };
         client.info = client.handshake()?;
         let rate = client.info.tick_rate_hz;
@@ -313,6 +321,10 @@ impl<S: Transport> Client<S> {
             }
             DeviceMsg::Fault { code, detail } => {
                 self.faults.push((code, detail));
+                false
+            }
+            DeviceMsg::State(s) => {
+                self.last_state = Some(s);
                 false
             }
             _ => false,
@@ -427,7 +439,10 @@ impl<S: Transport> Client<S> {
                             Reply::Part => {}
                             Reply::Stale => {
                                 // Fault events and streamed telemetry are not replies.
-                                if !matches!(m, DeviceMsg::Fault { .. } | DeviceMsg::Telemetry(_)) {
+                                if !matches!(
+                                    m,
+                                    DeviceMsg::Fault { .. } | DeviceMsg::Telemetry(_) | DeviceMsg::State(_)
+                                ) {
                                     self.stats.stale_replies += 1;
                                 }
                             }
@@ -532,6 +547,84 @@ impl<S: Transport> Client<S> {
             }
         }
         Ok(None)
+    }
+
+    /// Force command mode: sends the force `force_n` (N, base frame) with
+    /// the number `seq` (not acknowledged; the device renders the newest
+    /// number and echoes it in [`HapticState::command_seq`]).
+    pub fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), LinkError> {
+        self.send(&HostMsg::ForceCommand { seq, force_n })
+    }
+
+    /// The newest [`HapticState`] any wait of this client has seen (the
+    /// device sends one per tick in the application modes).
+    pub fn last_state(&self) -> Option<HapticState> {
+        self.last_state
+    }
+
+    /// Local model: writes `objects` as scene `generation` (> 0) and
+    /// commits it; the commit is acknowledged (retransmitted like a
+    /// command). An upload the device reports incomplete (a lost object
+    /// frame) is sent again, up to [`ClientOptions::max_attempts`] times.
+    /// `Ok(Err(refusal))`: the device refused the scene (it renders the
+    /// previous one).
+    pub fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[Object<f32>],
+    ) -> Result<Result<(), SceneRefusal>, LinkError> {
+        let count = u8::try_from(objects.len()).unwrap_or(u8::MAX);
+        let mut outcome = None;
+        for _ in 0..self.options.max_attempts {
+            for (slot, object) in (0u8..).zip(objects) {
+                self.send(&HostMsg::SceneObject {
+                    generation,
+                    slot,
+                    object: *object,
+                })?;
+            }
+            let commit = HostMsg::SceneCommit { generation, count };
+            let reply = self.request(&commit, |m| {
+                Ok(match *m {
+                    DeviceMsg::SceneCommitted { generation: g } if g == generation => Reply::Done(Ok(())),
+                    DeviceMsg::SceneRefused { generation: g, reason } if g == generation => {
+                        Reply::Done(Err(reason))
+                    }
+                    _ => Reply::Stale,
+                })
+            })?;
+            match reply {
+                Some(Err(SceneRefusal::Missing { .. })) => {
+                    self.stats.retransmits += 1;
+                    outcome = reply;
+                }
+                Some(r) => return Ok(r),
+                None => break,
+            }
+        }
+        match outcome {
+            Some(r) => Ok(r),
+            None => Err(LinkError::Unanswered {
+                link: self.name.clone(),
+                what: format!("scene commit {generation}"),
+                attempts: self.options.max_attempts,
+            }),
+        }
+    }
+
+    /// The device's specifications record (protocol 1.2).
+    pub fn specs(&mut self) -> Result<Specs, LinkError> {
+        let reply = self.request(&HostMsg::SpecsRequest, |m| {
+            Ok(match *m {
+                DeviceMsg::Specs(s) => Reply::Done(s),
+                _ => Reply::Stale,
+            })
+        })?;
+        reply.ok_or_else(|| LinkError::Unanswered {
+            link: self.name.clone(),
+            what: "the specifications request".into(),
+            attempts: self.options.max_attempts,
+        })
     }
 
     /// Restarts the device's watchdog (not acknowledged).

@@ -285,6 +285,11 @@ impl<S: Transport> QemuLink<S> {
         self.link.as_ref()
     }
 
+    /// The protocol client, mutable (the application modes' messages).
+    pub fn client_mut(&mut self) -> Option<&mut Client<S>> {
+        self.link.as_mut()
+    }
+
     /// Ends the session (exit request), waits for QEMU to exit (kills it
     /// after 5 s) and returns the firmware's report (its semihosting
     /// output). Idempotent.
