@@ -587,9 +587,10 @@ impl<S: Transport> Client<S> {
             let reply = self.request(&commit, |m| {
                 Ok(match *m {
                     DeviceMsg::SceneCommitted { generation: g } if g == generation => Reply::Done(Ok(())),
-                    DeviceMsg::SceneRefused { generation: g, reason } if g == generation => {
-                        Reply::Done(Err(reason))
-                    }
+                    DeviceMsg::SceneRefused {
+                        generation: g,
+                        reason,
+                    } if g == generation => Reply::Done(Err(reason)),
                     _ => Reply::Stale,
                 })
             })?;

@@ -1099,8 +1099,7 @@ impl App {
         let m = &est.measurement;
         let (force, stale) = match strategy {
             Strategy::LocalModel => (
-                self.local_model
-                    .force_n(&m.configuration.x_m, &m.x_dot_m_per_s),
+                self.local_model.force_n(&m.configuration.x_m, &m.x_dot_m_per_s),
                 false,
             ),
             _ => (commanded.force_n, commanded.stale),

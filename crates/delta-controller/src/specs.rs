@@ -41,9 +41,9 @@ fn reachable(config: &Config, x: &Vector3<f32>) -> bool {
     // 1° inside each stop.
     let margin = 0.0175;
     match inverse_kinematics(&config.model.geometry, x) {
-        Ok(theta) => theta.iter().all(|t| {
-            *t >= config.spec.lower_stop_rad + margin && *t <= config.spec.upper_stop_rad - margin
-        }),
+        Ok(theta) => theta
+            .iter()
+            .all(|t| *t >= config.spec.lower_stop_rad + margin && *t <= config.spec.upper_stop_rad - margin),
         Err(_) => false,
     }
 }
@@ -156,7 +156,10 @@ mod tests {
         assert_eq!(s.max_scene_objects, 8);
         assert!(s.workspace_radius_m > 0.01 && s.workspace_radius_m < 0.1, "{s:?}");
         assert!(s.max_force_n > 1.0 && s.max_force_n < 100.0, "{s:?}");
-        assert!(s.max_stiffness_n_per_m > 0.0 && s.max_damping_n_s_per_m > 0.0, "{s:?}");
+        assert!(
+            s.max_stiffness_n_per_m > 0.0 && s.max_damping_n_s_per_m > 0.0,
+            "{s:?}"
+        );
         // Halving the rate halves both stability bounds.
         let slow = specs(&Config {
             tick_rate_hz: 500.0,

@@ -215,11 +215,7 @@ impl<T: Real> Object<T> {
                     return None;
                 }
                 // At the very centre every direction is as near: push up.
-                let n = if dist > T::zero() {
-                    r / dist
-                } else {
-                    Vector3::z()
-                };
+                let n = if dist > T::zero() { r / dist } else { Vector3::z() };
                 Some((radius_m - dist, n))
             }
             Shape::Box {

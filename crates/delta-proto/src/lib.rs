@@ -80,8 +80,8 @@ pub mod telemetry;
 pub use command::{Command, Refusal};
 pub use decoder::{DecodeIter, Decoder, DecoderStats, DeviceDecoder, HostDecoder};
 pub use delta_core::control::Strategy;
-pub use error::ProtoError;
 pub use delta_core::scene::{Material, Object, Shape};
+pub use error::ProtoError;
 pub use fault::FaultCode;
 pub use frame::{
     decode_frame, encode, encode_device, encode_host, CRC_LEN, MAX_FRAME, MAX_MESSAGE_LEN, MIN_PAYLOAD_LEN,

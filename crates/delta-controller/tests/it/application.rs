@@ -80,7 +80,10 @@ fn force_commands_move_the_handle_then_go_stale() {
     assert!(s.flags & FLAG_SATURATED != 0, "{s:?}");
     let f = Vector3::from(s.applied_force_n);
     assert!(f.norm() < 100.0 && f.norm() > 1.0, "{f}");
-    assert!((f.normalize() - Vector3::new(0.0, -0.6, 0.8)).norm() < 1e-5, "{f}");
+    assert!(
+        (f.normalize() - Vector3::new(0.0, -0.6, 0.8)).norm() < 1e-5,
+        "{f}"
+    );
 }
 
 #[test]
@@ -122,7 +125,10 @@ fn a_local_model_floor_holds_a_pushing_user() {
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), z| (a.min(*z), b.max(*z)));
     let depth_mm = (0.089 - tail.last().unwrap()) * 1e3;
-    println!("floor depth {depth_mm:.3} mm, tail range {:.4} mm", (hi - lo) * 1e3);
+    println!(
+        "floor depth {depth_mm:.3} mm, tail range {:.4} mm",
+        (hi - lo) * 1e3
+    );
     assert!(hi - lo < 1e-4, "not settled: {:.4} mm", (hi - lo) * 1e3);
     assert!(depth_mm > 0.5 && depth_mm < 1.2, "{depth_mm} mm");
 }

@@ -158,7 +158,8 @@ pub fn host_msg() -> impl Strategy<Value = HostMsg> {
                 object,
             }
         }),
-        (any::<u32>(), any::<u8>()).prop_map(|(generation, count)| HostMsg::SceneCommit { generation, count }),
+        (any::<u32>(), any::<u8>())
+            .prop_map(|(generation, count)| HostMsg::SceneCommit { generation, count }),
         Just(HostMsg::SpecsRequest),
     ]
 }
@@ -187,7 +188,13 @@ pub fn haptic_state() -> impl Strategy<Value = HapticState> {
     (
         (any::<u32>(), any::<u64>(), f32x3(), f32x3()),
         (f32x3(), f32x3(), state_id(), any::<u32>()),
-        (any::<u32>(), any::<u32>(), any::<u32>(), any::<u32>(), any::<u8>()),
+        (
+            any::<u32>(),
+            any::<u32>(),
+            any::<u32>(),
+            any::<u32>(),
+            any::<u8>(),
+        ),
     )
         .prop_map(
             |(

@@ -1,0 +1,420 @@
+//! The backends the I/O thread drives, one tick at a time: the controller
+//! app in-process ([`SimBackend`]) or over a protocol link in lockstep with
+//! the plant simulator on the host ([`LockstepBackend`], QEMU or a serial
+//! port). The plant is the same `delta_sim::PlantSim` everywhere, powered
+//! up with the arms on their upper stops (the device must home).
+
+use std::net::TcpStream;
+
+use delta_controller::session::pil_config;
+use delta_controller::App;
+use delta_core::nalgebra::Vector3;
+use delta_proto::{
+    BoardId, Command, HapticState, Object, ProtocolVersion, SceneRefusal, Specs, StateId, Telemetry,
+};
+use delta_sim::{CircleWithStrokes, HandModel, NoUser, PlantSim, Truth, User};
+use host_sim::client::{Client, ClientOptions};
+use host_sim::link::qemu::{QemuLink, QemuOptions};
+use host_sim::link::serial;
+use host_sim::params::Params;
+use host_sim::HostError;
+
+use crate::error::ApiError;
+use crate::spec::SimUser;
+
+/// The state of a device at power-up, before its first tick.
+pub fn boot_state() -> HapticState {
+    HapticState {
+        seq: 0,
+        time_us: 0,
+        x_m: [0.0; 3],
+        x_dot_m_per_s: [0.0; 3],
+        force_n: [0.0; 3],
+        applied_force_n: [0.0; 3],
+        state: StateId::Boot,
+        fault_flags: 0,
+        command_seq: 0,
+        command_age_us: u32::MAX,
+        stale_count: 0,
+        scene_generation: 0,
+        flags: 0,
+    }
+}
+
+/// What one tick gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickOut {
+    /// The device's state of the tick.
+    pub state: HapticState,
+    /// Its telemetry.
+    pub telemetry: Telemetry,
+}
+
+/// What the handshake told.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkInfo {
+    /// The link's name (`sim`, `qemu`, `serial:/dev/pts/3`).
+    pub name: String,
+    /// The device's board.
+    pub board: BoardId,
+    /// Its protocol version.
+    pub protocol_version: ProtocolVersion,
+    /// Its firmware version.
+    pub firmware_version: [u8; 3],
+    /// Its tick period, µs.
+    pub period_us: u64,
+}
+
+/// A device the I/O thread can drive.
+pub trait Backend: Send {
+    /// Sends a command and waits for its acknowledgement.
+    fn command(&mut self, command: Command) -> Result<(), ApiError>;
+    /// Sends a force command (not acknowledged).
+    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError>;
+    /// Uploads and commits a scene.
+    fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[Object<f32>],
+    ) -> Result<Result<(), SceneRefusal>, ApiError>;
+    /// The specifications record.
+    fn specs(&mut self) -> Result<Specs, ApiError>;
+    /// One tick of the device (and of the host's plant).
+    fn tick(&mut self) -> Result<TickOut, ApiError>;
+    /// The handshake's facts.
+    fn info(&self) -> LinkInfo;
+    /// Ends the session.
+    fn finish(&mut self) -> Result<(), ApiError>;
+}
+
+/// The scripted user of the simulator: acts only while the device is
+/// Active, on its own clock from the first Active tick.
+struct GatedUser {
+    inner: Box<dyn User + Send>,
+    t0_s: Option<f64>,
+    active: bool,
+}
+
+impl User for GatedUser {
+    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
+        if !self.active {
+            return Vector3::zeros();
+        }
+        let t0 = *self.t0_s.get_or_insert(t_s);
+        self.inner.force_n(t_s - t0, truth)
+    }
+}
+
+fn plant() -> Result<PlantSim, ApiError> {
+    let cfg = host_sim::run::sim_config(&Params::default(), 1000.0, 1);
+    Ok(host_sim::run::power_up_sim(cfg)?)
+}
+
+fn user(user: SimUser) -> Result<Box<dyn User + Send>, ApiError> {
+    Ok(match user {
+        SimUser::None => Box::new(NoUser),
+        SimUser::Hand => Box::new(
+            CircleWithStrokes::default()
+                .hand()
+                .map(|h: HandModel<CircleWithStrokes>| h)
+                .map_err(HostError::from)?,
+        ),
+    })
+}
+
+/// The controller app in this process with the plant: the device the QEMU
+/// firmware runs (`pil_config`), at 1 kHz.
+pub struct SimBackend {
+    app: App,
+    plant: PlantSim,
+    user: GatedUser,
+    tick: u64,
+    period_us: u64,
+}
+
+impl std::fmt::Debug for SimBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimBackend")
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+impl SimBackend {
+    /// The simulated device at power-up with `user`.
+    pub fn new(user_kind: SimUser) -> Result<Self, ApiError> {
+        let app = App::new(pil_config()).map_err(HostError::from)?;
+        let period_us = app.config().period_us();
+        Ok(Self {
+            app,
+            plant: plant()?,
+            user: GatedUser {
+                inner: user(user_kind)?,
+                t0_s: None,
+                active: false,
+            },
+            tick: 0,
+            period_us,
+        })
+    }
+
+    /// The controller (tests and benchmarks).
+    pub fn app(&self) -> &App {
+        &self.app
+    }
+}
+
+impl Backend for SimBackend {
+    fn command(&mut self, command: Command) -> Result<(), ApiError> {
+        self.app.handle(&command).map_err(|e| ApiError::Refused {
+            command,
+            reason: e.refusal(),
+        })
+    }
+
+    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError> {
+        self.app.force_command(seq, force_n);
+        Ok(())
+    }
+
+    fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[Object<f32>],
+    ) -> Result<Result<(), SceneRefusal>, ApiError> {
+        for (slot, o) in (0u8..).zip(objects) {
+            if !self.app.scene_object(generation, slot, *o) {
+                let max = delta_core::scene::MAX_OBJECTS as u8;
+                return Ok(Err(SceneRefusal::TooMany { max }));
+            }
+        }
+        let count = u8::try_from(objects.len()).unwrap_or(u8::MAX);
+        Ok(self.app.commit_scene(generation, count))
+    }
+
+    fn specs(&mut self) -> Result<Specs, ApiError> {
+        Ok(self.app.specs())
+    }
+
+    fn tick(&mut self) -> Result<TickOut, ApiError> {
+        let out = self.app.tick(self.tick * self.period_us, &self.plant.sensors());
+        self.user.active = out.telemetry.state == StateId::Active;
+        self.plant
+            .step(&out.actuation, &mut self.user)
+            .map_err(HostError::from)?;
+        self.tick += 1;
+        Ok(TickOut {
+            state: self.app.haptic_state(),
+            telemetry: out.telemetry,
+        })
+    }
+
+    fn info(&self) -> LinkInfo {
+        LinkInfo {
+            name: "sim".into(),
+            board: BoardId::Host,
+            protocol_version: delta_proto::PROTOCOL_VERSION,
+            firmware_version: delta_controller::session::FIRMWARE_VERSION,
+            period_us: self.period_us,
+        }
+    }
+
+    fn finish(&mut self) -> Result<(), ApiError> {
+        Ok(())
+    }
+}
+
+/// A protocol link whose client the lockstep backend drives.
+pub trait Wire: Send {
+    /// The stream type.
+    type S: host_sim::client::Transport;
+    /// The client.
+    fn client(&mut self) -> Result<&mut Client<Self::S>, ApiError>;
+    /// The client, read-only.
+    fn client_ref(&self) -> Option<&Client<Self::S>>;
+    /// Ends the session.
+    fn finish(&mut self) -> Result<(), ApiError>;
+}
+
+impl Wire for QemuLink<TcpStream> {
+    type S = TcpStream;
+    fn client(&mut self) -> Result<&mut Client<TcpStream>, ApiError> {
+        self.client_mut().ok_or(ApiError::Closed)
+    }
+    fn client_ref(&self) -> Option<&Client<TcpStream>> {
+        QemuLink::client(self)
+    }
+    fn finish(&mut self) -> Result<(), ApiError> {
+        self.shutdown()?;
+        Ok(())
+    }
+}
+
+impl Wire for Client<serial::Port> {
+    type S = serial::Port;
+    fn client(&mut self) -> Result<&mut Client<serial::Port>, ApiError> {
+        Ok(self)
+    }
+    fn client_ref(&self) -> Option<&Client<serial::Port>> {
+        Some(self)
+    }
+    fn finish(&mut self) -> Result<(), ApiError> {
+        self.exit()?;
+        Ok(())
+    }
+}
+
+/// Processor in the loop: the plant on the host, the controller on the
+/// other side of the link, one `Sensors` → `Actuation` + `State` +
+/// `Telemetry` exchange per tick.
+pub struct LockstepBackend<W: Wire> {
+    wire: W,
+    plant: PlantSim,
+    tick: u64,
+    info: LinkInfo,
+    previous: Option<(u64, [f32; 3])>,
+    last_seen: HapticState,
+}
+
+impl<W: Wire> std::fmt::Debug for LockstepBackend<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LockstepBackend")
+            .field("link", &self.info.name)
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+impl LockstepBackend<QemuLink<TcpStream>> {
+    /// Starts QEMU with the firmware (built first when missing or stale).
+    pub fn qemu() -> Result<Self, ApiError> {
+        let link = QemuLink::start(&QemuOptions::default())?;
+        Self::new(link, "qemu")
+    }
+}
+
+impl LockstepBackend<Client<serial::Port>> {
+    /// Opens the serial port and the session.
+    pub fn serial(spec: &serial::SerialSpec) -> Result<Self, ApiError> {
+        let options = ClientOptions {
+            reply_timeout: std::time::Duration::from_secs(2),
+            ..serial::serial_client_options()
+        };
+        let client = serial::open(spec, options)?;
+        let name = format!("serial:{}", spec.path);
+        Self::new(client, &name)
+    }
+}
+
+impl<W: Wire> LockstepBackend<W> {
+    fn new(mut wire: W, name: &str) -> Result<Self, ApiError> {
+        let client = wire.client()?;
+        let d = client.info();
+        if d.protocol_version.minor < 2 {
+            return Err(ApiError::Protocol {
+                device: d.protocol_version,
+            });
+        }
+        let info = LinkInfo {
+            name: name.to_owned(),
+            board: d.board,
+            protocol_version: d.protocol_version,
+            firmware_version: d.firmware_version,
+            period_us: client.period_us(),
+        };
+        Ok(Self {
+            wire,
+            plant: plant()?,
+            tick: 0,
+            info,
+            previous: None,
+            last_seen: boot_state(),
+        })
+    }
+
+    /// The link's counters (retransmissions, timeouts, …).
+    pub fn link_stats(&self) -> Option<host_sim::client::LinkStats> {
+        self.wire.client_ref().map(Client::stats)
+    }
+}
+
+impl<W: Wire> Backend for LockstepBackend<W> {
+    fn command(&mut self, command: Command) -> Result<(), ApiError> {
+        Ok(self.wire.client()?.command(command)?)
+    }
+
+    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError> {
+        Ok(self.wire.client()?.force_command(seq, force_n)?)
+    }
+
+    fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[Object<f32>],
+    ) -> Result<Result<(), SceneRefusal>, ApiError> {
+        Ok(self.wire.client()?.upload_scene(generation, objects)?)
+    }
+
+    fn specs(&mut self) -> Result<Specs, ApiError> {
+        Ok(self.wire.client()?.specs()?)
+    }
+
+    fn tick(&mut self) -> Result<TickOut, ApiError> {
+        let frame = self.plant.sensors();
+        let seq = u32::try_from(self.tick).map_err(|_| ApiError::Input("session too long".into()))?;
+        let client = self.wire.client()?;
+        let reply = client.exchange(seq, &frame)?;
+        let t = reply.telemetry;
+        let state = match client.last_state() {
+            // The device's own state of this tick (application modes).
+            Some(s) if s.seq == t.seq => s,
+            // Other states: the telemetry, with a finite-difference
+            // velocity and the last command facts the device reported.
+            _ => {
+                let v = match self.previous {
+                    Some((t0, x0)) if t.time_us > t0 => {
+                        let dt = (t.time_us - t0) as f32 * 1e-6;
+                        [
+                            (t.x_m[0] - x0[0]) / dt,
+                            (t.x_m[1] - x0[1]) / dt,
+                            (t.x_m[2] - x0[2]) / dt,
+                        ]
+                    }
+                    _ => [0.0; 3],
+                };
+                HapticState {
+                    seq: t.seq,
+                    time_us: t.time_us,
+                    x_m: t.x_m,
+                    x_dot_m_per_s: v,
+                    force_n: t.force_n,
+                    applied_force_n: [0.0; 3],
+                    state: t.state,
+                    fault_flags: t.fault_flags,
+                    flags: self.last_seen.flags & delta_proto::haptic::FLAG_HOMED
+                        | if t.state == StateId::Idle {
+                            delta_proto::haptic::FLAG_HOMED
+                        } else {
+                            0
+                        },
+                    ..self.last_seen
+                }
+            }
+        };
+        self.previous = Some((t.time_us, t.x_m));
+        self.last_seen = state;
+        self.plant
+            .step(&reply.actuation, &mut NoUser)
+            .map_err(HostError::from)?;
+        self.tick += 1;
+        Ok(TickOut { state, telemetry: t })
+    }
+
+    fn info(&self) -> LinkInfo {
+        self.info.clone()
+    }
+
+    fn finish(&mut self) -> Result<(), ApiError> {
+        self.wire.finish()
+    }
+}
