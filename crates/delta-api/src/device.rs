@@ -491,6 +491,13 @@ impl Device {
         Ok(())
     }
 
+    /// Waits for the device's next tick and returns its sample (at most
+    /// [`WAIT`]).
+    pub fn wait_tick(&self) -> Result<Sample, ApiError> {
+        let seen = self.sample().ticks;
+        self.wait_for("the next device tick", |s, _| s.ticks != seen)
+    }
+
     /// True while a [`Device::move_to`] runs.
     pub fn is_moving(&self) -> bool {
         self.shared.lock().moving.is_some()

@@ -48,4 +48,5 @@ pub use backend::{Backend, LinkInfo, LockstepBackend, SimBackend, TickOut};
 pub use delta_proto::{HapticState, Material, Object, Shape, Specs};
 pub use device::{Device, Latency, Mode, Sample, Status, WAIT};
 pub use error::ApiError;
+pub use host_sim::{HostError, LinkError};
 pub use spec::{DeviceSpec, SimUser};

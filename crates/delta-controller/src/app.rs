@@ -524,6 +524,16 @@ impl Planner {
                     controller: None,
                 });
             }
+            ParamId::VelocityThresholdMPerS => {
+                if !(0.01..=2.0).contains(&v) {
+                    return Err(bad);
+                }
+                config.limits.max_platform_speed_m_per_s = v;
+                return Ok(Action::Configure {
+                    config,
+                    controller: None,
+                });
+            }
             ParamId::HomingVoltageV => {
                 if !(v > 0.0 && v <= config.limits.max_voltage_v) {
                     return Err(bad);

@@ -44,7 +44,8 @@ impl ProtocolVersion {
 /// ([`HostMsg::SceneObject`], [`HostMsg::SceneCommit`]), the specifications
 /// record ([`HostMsg::SpecsRequest`], [`DeviceMsg::Specs`]) and the streamed
 /// [`DeviceMsg::State`]; the strategies `force-command` and `local-model`;
-/// the parameter `force-command-max-age`). 1.2 only appends variants.
+/// the parameters `force-command-max-age` and `velocity-threshold`). 1.2
+/// only appends variants.
 pub const PROTOCOL_VERSION: ProtocolVersion = ProtocolVersion { major: 1, minor: 2 };
 
 /// The oldest peer version this crate talks to: 1.1 (a 1.0 peer has a

@@ -48,11 +48,14 @@ pub enum ParamId {
     /// Force command mode: a command older than this ramps the force to
     /// zero (and counts as stale), ms (10; 1 ≤ v ≤ 1000). Protocol 1.2.
     ForceCommandMaxAgeMs = 16,
+    /// The platform velocity threshold: faster → brake and
+    /// `Fault(VelocityLimit)`, m/s (1.0; 0.01 ≤ v ≤ 2). Protocol 1.2.
+    VelocityThresholdMPerS = 17,
 }
 
 impl ParamId {
     /// All parameters, index = code.
-    pub const ALL: [ParamId; 17] = [
+    pub const ALL: [ParamId; 18] = [
         ParamId::WallStiffnessPerM,
         ParamId::WallDampingSPerM,
         ParamId::HorizontalWallZM,
@@ -70,6 +73,7 @@ impl ParamId {
         ParamId::HomingVoltageV,
         ParamId::LinkWatchdog,
         ParamId::ForceCommandMaxAgeMs,
+        ParamId::VelocityThresholdMPerS,
     ];
 
     /// The numeric code (`as u8`).
@@ -98,6 +102,7 @@ impl ParamId {
             Self::HomingVoltageV => "homing-voltage",
             Self::LinkWatchdog => "link-watchdog",
             Self::ForceCommandMaxAgeMs => "force-command-max-age",
+            Self::VelocityThresholdMPerS => "velocity-threshold",
         }
     }
 
@@ -105,6 +110,7 @@ impl ParamId {
     pub const fn unit(self) -> &'static str {
         match self {
             Self::WallStiffnessPerM => "V/m",
+            Self::VelocityThresholdMPerS => "m/s",
             Self::WallDampingSPerM => "V*s/m",
             Self::HorizontalWallZM | Self::VerticalWallYM => "m",
             Self::VirtualMassKg => "kg",

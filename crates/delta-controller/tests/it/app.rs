@@ -378,7 +378,20 @@ fn parameters_are_validated_and_applied() {
     assert_eq!(app.control_params().impedance.walls.stiffness_per_m, 5.0e4);
     assert_eq!(ParamId::try_from(14), Ok(ParamId::HomingVoltageV));
     assert_eq!(ParamId::try_from(16), Ok(ParamId::ForceCommandMaxAgeMs));
-    assert_eq!(ParamId::try_from(17), Err(17));
+    assert_eq!(ParamId::try_from(17), Ok(ParamId::VelocityThresholdMPerS));
+    assert_eq!(ParamId::try_from(18), Err(18));
+    assert!(app
+        .handle(&Command::SetParameter {
+            id: ParamId::VelocityThresholdMPerS,
+            value: 5.0
+        })
+        .is_err());
+    app.handle(&Command::SetParameter {
+        id: ParamId::VelocityThresholdMPerS,
+        value: 0.5,
+    })
+    .unwrap();
+    assert_eq!(app.config().limits.max_platform_speed_m_per_s, 0.5);
     for bad in [0.5, 1001.0, f32::NAN] {
         assert!(app
             .handle(&Command::SetParameter {
