@@ -43,6 +43,7 @@ pub mod backend;
 pub mod device;
 pub mod error;
 pub mod spec;
+pub mod wall_study;
 
 pub use backend::{Backend, LinkInfo, LockstepBackend, SimBackend, TickOut};
 pub use delta_proto::{HapticState, Material, Object, Shape, Specs};

@@ -41,7 +41,7 @@ if worst > radius:
 
 t0 = osi.getTime()
 while osi.getTime() - t0 < 0.15:
-    dhd.setForce([0.0, 0.0, 0.5])
+    dhd.setForce([0.0, -0.5, 0.0])
 dhd.getPosition(out)
 pushed = math.sqrt(sum(v * v for v in out))
 nearest, farthest, m = pushed, 0.0, 0
