@@ -15,8 +15,10 @@
 //! The user is a pure force (no hand damping), the harshest case for
 //! stability. Each run lasts [`RUN_TICKS`] ticks; the push starts at
 //! 100 ms. Metrics over the last 500 ms: mean penetration (→ the stiffness
-//! the user feels, F/d), peak-to-peak oscillation; a run is stable when it
-//! did not fault and oscillates less than [`STABLE_P2P_M`].
+//! the user feels, F/d) and peak-to-peak oscillation. A run is stable when
+//! it did not fault, its last 500 ms oscillate less than [`STABLE_P2P_M`]
+//! or 10 % of the penetration (a slow settle at a soft wall is not an
+//! instability), and not more than the 500 ms before (not growing).
 
 use std::collections::VecDeque;
 
@@ -32,8 +34,8 @@ use host_sim::HostError;
 
 use crate::error::ApiError;
 
-/// Ticks of one run (1 kHz: 1.5 s).
-pub const RUN_TICKS: usize = 1500;
+/// Ticks of one run (1 kHz: 2 s).
+pub const RUN_TICKS: usize = 2000;
 /// Peak-to-peak oscillation over the last 500 ms below which a run is
 /// stable, m (0.05 mm).
 pub const STABLE_P2P_M: f64 = 5e-5;
@@ -90,6 +92,8 @@ pub struct WallRun {
     pub felt_stiffness_n_per_m: f64,
     /// Peak-to-peak height over the last 500 ms, m.
     pub oscillation_m: f64,
+    /// Peak-to-peak height over the 500 ms before, m.
+    pub earlier_oscillation_m: f64,
     /// Deepest penetration, m.
     pub max_penetration_m: f64,
     /// The device faulted (e.g. over the velocity threshold).
@@ -97,9 +101,13 @@ pub struct WallRun {
 }
 
 impl WallRun {
-    /// Did not fault and oscillated less than [`STABLE_P2P_M`].
+    /// Did not fault; the last 500 ms oscillate less than
+    /// [`STABLE_P2P_M`] or 10 % of the penetration, and no more than the
+    /// 500 ms before (plus 1 µm).
     pub fn stable(&self) -> bool {
-        !self.faulted && self.oscillation_m < STABLE_P2P_M
+        let small = self.oscillation_m < STABLE_P2P_M.max(0.1 * self.penetration_m);
+        let not_growing = self.oscillation_m <= self.earlier_oscillation_m + 1e-6;
+        !self.faulted && small && (not_growing || self.oscillation_m < STABLE_P2P_M)
     }
 }
 
@@ -220,10 +228,14 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
         plant.step(&out.actuation, &mut user).map_err(HostError::from)?;
         z.push(plant.truth().x_m.z);
     }
+    let p2p = |w: &[f64]| {
+        let (lo, hi) = w
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, c), v| (a.min(*v), c.max(*v)));
+        hi - lo
+    };
     let tail = &z[RUN_TICKS - 500..];
-    let (lo, hi) = tail
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, c), v| (a.min(*v), c.max(*v)));
+    let before = &z[RUN_TICKS - 1000..RUN_TICKS - 500];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
     let penetration = wall_z - mean;
     let deepest = z.iter().fold(f64::MIN, |m, v| m.max(wall_z - v));
@@ -237,7 +249,8 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
         } else {
             f64::INFINITY
         },
-        oscillation_m: hi - lo,
+        oscillation_m: p2p(tail),
+        earlier_oscillation_m: p2p(before),
         max_penetration_m: deepest,
         faulted,
     })
