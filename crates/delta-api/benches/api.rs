@@ -1,1 +1,157 @@
-fn main() {}
+//! The host API: the cost of its calls (criterion), the host → device →
+//! host round-trip latency of a force command on the in-process, pty and
+//! QEMU links, the rate each link sustains, and the loop frequency an
+//! application loop achieves (measured sections, medians; CPU time next
+//! to wall time).
+//!
+//! `cargo bench -p delta-api --bench api -- --warm-up-time 1 --measurement-time 2`
+//! (the link sections need `qemu-system-arm` and build the firmware).
+//!
+//! Results log (x86_64 host, 2 shared cores while other engineers' builds
+//! ran: the process got about half a core; one run each; criterion point
+//! estimates, medians of every command's round trip):
+//! - 2026-12-16 calls on an open `sim` device (a mutex and a copy each):
+//!   `position()` 79-120 ns, `sample()` 115-123 ns, `set_force()`
+//!   156-168 ns, `status()` 111-115 ns.
+//! - links, spring loop (position, set_force, wait for the next tick):
+//!
+//!   | link | round trip median / p99 | device ticks/s | app loop | wall / CPU |
+//!   |---|---|---|---|---|
+//!   | in-process, real time | 0.53 / 0.66 ms | 904 | 901 Hz | 2.21 / 1.10 s |
+//!   | in-process, free-running | 0.54 / 4.6 ms | 860 | 836 Hz | 2.33 / 1.14 s |
+//!   | QEMU over TCP (`nodelay=on`) | 2.08 / 6.2 ms | 278 | 255 Hz | 1.08 / 0.30 s |
+//!   | QEMU over TCP (before: Nagle) | 51.9 / 108 ms | 18 | 18 Hz | 16.5 / 0.23 s |
+//!   | QEMU over a pty | 5.0-17.7 / 19-73 ms | 44-95 | 44-95 Hz | 3.2-6.8 / 0.2-0.3 s |
+//!
+//!   The in-process link is CPU-bound here (the plant's 50 RK4 steps per
+//!   tick on a starved core: 1.1 s of CPU for 2000 ticks); its round trip is
+//!   the wait for the next tick. The QEMU links are bound by QEMU (a
+//!   lockstep exchange per tick through its emulated UART), not by the
+//!   protocol.
+
+use std::net::TcpStream;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, Criterion};
+use delta_api::backend::Wire;
+use delta_api::{ApiError, Backend, Device, LockstepBackend, Mode, SimBackend, SimUser};
+use host_sim::client::{Client, ClientOptions};
+use host_sim::link::pty::PtyPort;
+use host_sim::link::qemu::{locate_or_build_firmware, qemu_command, QemuLink, QemuOptions};
+
+fn cpu_s() -> f64 {
+    let u = nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_SELF).expect("getrusage");
+    let t = |tv: nix::sys::time::TimeVal| tv.tv_sec() as f64 + tv.tv_usec() as f64 * 1e-6;
+    t(u.user_time()) + t(u.system_time())
+}
+
+fn calls(c: &mut Criterion) {
+    let dev = Device::open("sim").expect("sim");
+    c.bench_function("position()", |b| b.iter(|| black_box(dev.position())));
+    c.bench_function("sample()", |b| b.iter(|| black_box(dev.sample())));
+    c.bench_function("set_force()", |b| b.iter(|| dev.set_force(black_box([0.0; 3]))));
+    c.bench_function("status()", |b| b.iter(|| black_box(dev.status())));
+    dev.close().expect("close");
+}
+
+/// QEMU with its UART on a pseudo-terminal (the `pty` link).
+struct QemuPty {
+    client: Client<PtyPort>,
+    child: Child,
+}
+
+impl Wire for QemuPty {
+    type S = PtyPort;
+    fn client(&mut self) -> Result<&mut Client<PtyPort>, ApiError> {
+        Ok(&mut self.client)
+    }
+    fn client_ref(&self) -> Option<&Client<PtyPort>> {
+        Some(&self.client)
+    }
+    fn finish(&mut self) -> Result<(), ApiError> {
+        self.client.exit()?;
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return Ok(());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        Ok(())
+    }
+}
+
+fn qemu_pty() -> Result<LockstepBackend<QemuPty>, ApiError> {
+    let elf = locate_or_build_firmware()?;
+    let port = PtyPort::open()?;
+    let path = port.path().display().to_string();
+    let child = qemu_command(&elf, &path)
+        .spawn()
+        .map_err(|e| ApiError::Input(format!("cannot start qemu: {e}")))?;
+    let client = Client::connect(port, ClientOptions::default(), &format!("pty:{path}"))?;
+    LockstepBackend::from_wire(QemuPty { client, child }, "pty")
+}
+
+/// Runs a spring loop for `ticks` device ticks; prints the round trip,
+/// the device loop rate, the application loop rate, CPU and wall time.
+fn measure(name: &str, dev: Device, ticks: u64) -> Result<(), ApiError> {
+    dev.calibrate()?;
+    dev.set_mode(Mode::ForceCommand)?;
+    let c = dev.specs().workspace_centre_m.map(f64::from);
+    let (w0, c0, t0) = (Instant::now(), cpu_s(), dev.sample().ticks);
+    let mut iterations = 0u64;
+    while dev.sample().ticks < t0 + ticks {
+        let x = dev.position();
+        dev.set_force([0, 1, 2].map(|k| -200.0 * (x[k] - c[k])))?;
+        dev.wait_tick()?;
+        iterations += 1;
+    }
+    let (wall, cpu) = (w0.elapsed().as_secs_f64(), cpu_s() - c0);
+    let done = dev.sample().ticks - t0;
+    let lat = dev.latency();
+    println!(
+        "{name:<26} round trip median {:>8.3} ms p99 {:>8.3} ms | device {:>7.1} ticks/s | app loop {:>7.1} Hz | wall {wall:.2} s, CPU {cpu:.2} s",
+        lat.map_or(f64::NAN, |l| l.median_s * 1e3),
+        lat.map_or(f64::NAN, |l| l.p99_s * 1e3),
+        done as f64 / wall,
+        iterations as f64 / wall,
+    );
+    dev.close()
+}
+
+fn links() {
+    println!("\nlinks (spring loop, 2000 device ticks each; medians of every command's round trip):");
+    let run = |name: &str, r: Result<Device, ApiError>, ticks| match r.and_then(|d| measure(name, d, ticks)) {
+        Ok(()) => {}
+        Err(e) => println!("{name:<26} not measured: {e}"),
+    };
+    run("in-process (real time)", Device::open("sim"), 2000);
+    run(
+        "in-process (free-running)",
+        SimBackend::new(SimUser::None).and_then(|b| Device::with_backend(Box::new(b), false)),
+        2000,
+    );
+    run(
+        "qemu over TCP",
+        QemuLink::start(&QemuOptions::default())
+            .map_err(ApiError::from)
+            .and_then(|l: QemuLink<TcpStream>| LockstepBackend::from_wire(l, "qemu"))
+            .and_then(|b| Device::with_backend(Box::new(b) as Box<dyn Backend>, false)),
+        300,
+    );
+    run(
+        "qemu over a pty",
+        qemu_pty().and_then(|b| Device::with_backend(Box::new(b), false)),
+        300,
+    );
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    calls(&mut c);
+    c.final_summary();
+    links();
+}

@@ -289,7 +289,7 @@ impl LockstepBackend<QemuLink<TcpStream>> {
     /// Starts QEMU with the firmware (built first when missing or stale).
     pub fn qemu() -> Result<Self, ApiError> {
         let link = QemuLink::start(&QemuOptions::default())?;
-        Self::new(link, "qemu")
+        Self::from_wire(link, "qemu")
     }
 }
 
@@ -302,12 +302,14 @@ impl LockstepBackend<Client<serial::Port>> {
         };
         let client = serial::open(spec, options)?;
         let name = format!("serial:{}", spec.path);
-        Self::new(client, &name)
+        Self::from_wire(client, &name)
     }
 }
 
 impl<W: Wire> LockstepBackend<W> {
-    fn new(mut wire: W, name: &str) -> Result<Self, ApiError> {
+    /// The backend on an open `wire` (its handshake done) named `name`;
+    /// refuses a device older than protocol 1.2.
+    pub fn from_wire(mut wire: W, name: &str) -> Result<Self, ApiError> {
         let client = wire.client()?;
         let d = client.info();
         if d.protocol_version.minor < 2 {

@@ -222,12 +222,15 @@ impl<S: Transport> QemuLink<S> {
             None => locate_or_build_firmware()?,
         };
         let port = free_port()?;
-        let mut child = qemu_command(&elf, &format!("tcp:127.0.0.1:{port},server=on,wait=on"))
-            .spawn()
-            .map_err(|e| LinkError::Open {
-                link: "qemu".into(),
-                reason: format!("cannot start {QEMU}: {e}"),
-            })?;
+        let mut child = qemu_command(
+            &elf,
+            &format!("tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on"),
+        )
+        .spawn()
+        .map_err(|e| LinkError::Open {
+            link: "qemu".into(),
+            reason: format!("cannot start {QEMU}: {e}"),
+        })?;
         let stdout = collect(child.stdout.take());
         let stderr = collect(child.stderr.take());
         let mut this = Self {
