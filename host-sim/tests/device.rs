@@ -102,7 +102,12 @@ fn device_commands_against_qemu_on_a_pty() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("hello JSON");
     assert_eq!(v["board"], "qemu", "{v}");
     assert_eq!(v["tick_rate_hz"], 1000, "{v}");
-    assert_eq!(v["protocol_version"], "1.1", "{v}");
+    let version = delta_proto::PROTOCOL_VERSION;
+    assert_eq!(
+        v["protocol_version"],
+        format!("{}.{}", version.major, version.minor),
+        "{v}"
+    );
 
     let out = bin().args(["device", "--link", &link, "estop"]).output().unwrap();
     assert!(

@@ -28,6 +28,7 @@ pub mod mat3;
 pub mod motor;
 pub mod passivity;
 pub mod plant;
+pub mod scene;
 pub mod sensor;
 pub mod trig;
 pub mod validate;

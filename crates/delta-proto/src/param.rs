@@ -45,11 +45,17 @@ pub enum ParamId {
     /// [`ParamId::WatchdogTimeoutMs`]; while Active, no valid host frame for
     /// that long → brake and `Fault(LinkLost)`).
     LinkWatchdog = 15,
+    /// Force command mode: a command older than this ramps the force to
+    /// zero (and counts as stale), ms (10; 1 ≤ v ≤ 1000). Protocol 1.2.
+    ForceCommandMaxAgeMs = 16,
+    /// The platform velocity threshold: faster → brake and
+    /// `Fault(VelocityLimit)`, m/s (1.0; 0.01 ≤ v ≤ 2). Protocol 1.2.
+    VelocityThresholdMPerS = 17,
 }
 
 impl ParamId {
     /// All parameters, index = code.
-    pub const ALL: [ParamId; 16] = [
+    pub const ALL: [ParamId; 18] = [
         ParamId::WallStiffnessPerM,
         ParamId::WallDampingSPerM,
         ParamId::HorizontalWallZM,
@@ -66,6 +72,8 @@ impl ParamId {
         ParamId::ComputedTorqueKdPerS,
         ParamId::HomingVoltageV,
         ParamId::LinkWatchdog,
+        ParamId::ForceCommandMaxAgeMs,
+        ParamId::VelocityThresholdMPerS,
     ];
 
     /// The numeric code (`as u8`).
@@ -93,6 +101,8 @@ impl ParamId {
             Self::ComputedTorqueKdPerS => "computed-torque-kd",
             Self::HomingVoltageV => "homing-voltage",
             Self::LinkWatchdog => "link-watchdog",
+            Self::ForceCommandMaxAgeMs => "force-command-max-age",
+            Self::VelocityThresholdMPerS => "velocity-threshold",
         }
     }
 
@@ -100,13 +110,14 @@ impl ParamId {
     pub const fn unit(self) -> &'static str {
         match self {
             Self::WallStiffnessPerM => "V/m",
+            Self::VelocityThresholdMPerS => "m/s",
             Self::WallDampingSPerM => "V*s/m",
             Self::HorizontalWallZM | Self::VerticalWallYM => "m",
             Self::VirtualMassKg => "kg",
             Self::VirtualStiffnessNPerM => "N/m",
             Self::VirtualDampingNSPerM => "N*s/m",
             Self::VoltageLimitV | Self::HomingVoltageV => "V",
-            Self::WatchdogTimeoutMs => "ms",
+            Self::WatchdogTimeoutMs | Self::ForceCommandMaxAgeMs => "ms",
             Self::GravityCompensation | Self::LinkWatchdog => "",
             Self::PdKpNmPerRad => "N*m/rad",
             Self::PdKdNmSPerRad => "N*m*s/rad",

@@ -4,7 +4,10 @@
 //! firmware and the host).
 
 pub use delta_controller::session::FIRMWARE_VERSION;
-use delta_proto::{BoardId, Command, DeviceMsg, FaultCode, HostMsg, Refusal, Telemetry, PROTOCOL_VERSION};
+use delta_proto::{
+    BoardId, Command, DeviceMsg, FaultCode, HapticState, HostMsg, Refusal, SceneRefusal, Specs, Telemetry,
+    PROTOCOL_VERSION,
+};
 
 /// Control tick rate this firmware is built for, Hz (`Config::tick_rate_hz`,
 /// also the TIM7 rate).
@@ -45,6 +48,14 @@ pub enum Outgoing {
     Refused(u32, Command, Refusal),
     /// A frame did not decode: decoder errors so far.
     LinkError(u32),
+    /// The application modes' state, sent with each telemetry record.
+    State(HapticState),
+    /// A scene generation was committed.
+    SceneCommitted(u32),
+    /// A scene object or commit was refused: generation and why.
+    SceneRefused(u32, SceneRefusal),
+    /// The specifications record.
+    Specs(Specs),
 }
 
 /// The wire message of an outgoing record.
@@ -61,5 +72,9 @@ pub fn outgoing_msg(out: &Outgoing) -> DeviceMsg {
         Outgoing::Applied(seq, command) => DeviceMsg::Applied { seq, command },
         Outgoing::Refused(seq, command, reason) => DeviceMsg::Refused { seq, command, reason },
         Outgoing::LinkError(errors) => DeviceMsg::LinkError { errors },
+        Outgoing::State(state) => DeviceMsg::State(state),
+        Outgoing::SceneCommitted(generation) => DeviceMsg::SceneCommitted { generation },
+        Outgoing::SceneRefused(generation, reason) => DeviceMsg::SceneRefused { generation, reason },
+        Outgoing::Specs(specs) => DeviceMsg::Specs(specs),
     }
 }

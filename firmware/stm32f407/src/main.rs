@@ -105,7 +105,8 @@ mod app {
     use delta_controller::session::{AckVerdict, Acks};
     use delta_controller::{App, Config, Device, FaultKind, OverrunDetection, State};
     use delta_proto::{
-        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, MAX_FRAME,
+        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, Strategy,
+        MAX_FRAME,
     };
     use rtic_sync::channel::{Receiver, Sender};
     use rtic_sync::make_channel;
@@ -470,7 +471,7 @@ mod app {
             HOME_DROPPED.fetch_add(1, Ordering::Relaxed);
         }
 
-        let (telemetry, fault) = cx.shared.device.lock(|d| {
+        let (telemetry, fault, haptic) = cx.shared.device.lock(|d| {
             let app = d.app_mut();
             if overran {
                 app.count_overrun();
@@ -489,7 +490,11 @@ mod app {
                 State::Fault(kind) => Some((kind.code(), kind.detail())),
                 _ => None,
             };
-            (telemetry, fault)
+            let application = matches!(
+                d.app().state(),
+                State::Active(Strategy::ForceCommand | Strategy::LocalModel)
+            );
+            (telemetry, fault, application.then(|| d.app().haptic_state()))
         });
 
         // The output gate: in Fault every leg's channel is forced low at
@@ -515,6 +520,9 @@ mod app {
         t.decimation += 1;
         if t.decimation >= TELEMETRY_DECIMATION {
             t.decimation = 0;
+            if let Some(state) = haptic {
+                send_or_count(&mut t.out, Outgoing::State(state));
+            }
             send_or_count(&mut t.out, Outgoing::Telemetry(telemetry));
         }
         ADC_RESTARTS.store(t.force.restarts(), Ordering::Relaxed);
@@ -644,6 +652,46 @@ mod app {
                     continue;
                 }
                 Incoming::Msg(HostMsg::Command { seq, command }) => (Some(seq), command),
+                Incoming::Msg(HostMsg::ForceCommand { seq, force_n }) => {
+                    // Rendered from the next tick; `State` echoes `seq`.
+                    cx.shared.device.lock(|d| d.app_mut().force_command(seq, force_n));
+                    continue;
+                }
+                Incoming::Msg(HostMsg::SceneObject {
+                    generation,
+                    slot,
+                    object,
+                }) => {
+                    let written = cx
+                        .shared
+                        .device
+                        .lock(|d| d.app_mut().scene_object(generation, slot, object));
+                    if let Err(reason) = written {
+                        let _ = cx
+                            .local
+                            .out_cmd
+                            .send(Outgoing::SceneRefused(generation, reason))
+                            .await;
+                    }
+                    continue;
+                }
+                Incoming::Msg(HostMsg::SceneCommit { generation, count }) => {
+                    let reply = match cx
+                        .shared
+                        .device
+                        .lock(|d| d.app_mut().commit_scene(generation, count))
+                    {
+                        Ok(()) => Outgoing::SceneCommitted(generation),
+                        Err(reason) => Outgoing::SceneRefused(generation, reason),
+                    };
+                    let _ = cx.local.out_cmd.send(reply).await;
+                    continue;
+                }
+                Incoming::Msg(HostMsg::SpecsRequest) => {
+                    let specs = cx.shared.device.lock(|d| d.app().specs());
+                    let _ = cx.local.out_cmd.send(Outgoing::Specs(specs)).await;
+                    continue;
+                }
                 Incoming::Msg(HostMsg::Sensors { .. } | HostMsg::Exit) => {
                     defmt::debug!("processor-in-the-loop message ignored on this board");
                     continue;
