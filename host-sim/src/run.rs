@@ -23,7 +23,7 @@ use delta_controller::Config as DeviceConfig;
 use delta_core::control::Strategy;
 use delta_core::nalgebra::Vector3;
 use delta_core::plant::join;
-use delta_proto::{Actuation, Command, ParamId, StateId, Telemetry};
+use delta_proto::{Actuation, Command, ParamId, Refusal, StateId, Telemetry};
 use delta_sim::{CircleWithStrokes, PlantSim, ScriptedPush, SimConfig, Truth, User};
 
 use crate::error::{HostError, Result};
@@ -408,14 +408,27 @@ pub fn simulate(
                         value: 1.0,
                     })?;
                 }
-
                 link.command(Command::SelectStrategy(spec.strategy))?;
-                link.command(Command::Enable)?;
-                phase = Phase::Running;
-                user.let_go = false;
-                if activated_at.is_none() {
-                    activated_at = Some(tick + 1);
-                    user.t0_s = (tick + 1) as f64 * period_s;
+                match link.command(Command::Enable) {
+                    Ok(()) => {
+                        phase = Phase::Running;
+                        user.let_go = false;
+                        if activated_at.is_none() {
+                            activated_at = Some(tick + 1);
+                            user.t0_s = (tick + 1) as f64 * period_s;
+                        }
+                    }
+                    // After a fault the platform sagged out of the
+                    // reference's box: home (a controlled move), then enable.
+                    Err(HostError::Refused {
+                        reason: Refusal::OutsideWorkspace,
+                        ..
+                    }) if activated_at.is_some() => {
+                        link.command(Command::Home)?;
+                        phase = Phase::Homing;
+                        user.let_go = true;
+                    }
+                    Err(e) => return Err(e),
                 }
             }
             (Phase::Homing, StateId::Fault) if activated_at.is_none() => {

@@ -264,6 +264,8 @@ pub enum CommandError {
     Control(ControlError),
     /// A fault cannot be cleared while its cause persists.
     CausePersists(FaultKind),
+    /// Enable with the platform outside the strategy's reference workspace.
+    OutsideWorkspace,
 }
 
 impl CommandError {
@@ -274,6 +276,7 @@ impl CommandError {
             Self::InvalidValue(param) => Refusal::InvalidValue { param },
             Self::Control(_) => Refusal::ControlLaw,
             Self::CausePersists(kind) => Refusal::CausePersists { code: kind.code() },
+            Self::OutsideWorkspace => Refusal::OutsideWorkspace,
         }
     }
 }
@@ -285,6 +288,12 @@ impl fmt::Display for CommandError {
             Self::InvalidValue(p) => write!(f, "invalid value for parameter {p} ({})", p.unit()),
             Self::Control(e) => write!(f, "cannot build the control law: {e}"),
             Self::CausePersists(kind) => write!(f, "cannot clear the fault: the cause persists ({kind})"),
+            Self::OutsideWorkspace => {
+                write!(
+                    f,
+                    "the platform is outside the strategy's reference workspace (home first)"
+                )
+            }
         }
     }
 }
@@ -434,6 +443,10 @@ pub struct Planner {
     selected: Strategy,
     state: State,
     cause: Option<FaultKind>,
+    /// The platform's estimated position, m (`None` before the first
+    /// estimate with referenced encoders: right after homing by assumption,
+    /// where the position is the configured one).
+    x_m: Option<Vector3<f32>>,
 }
 
 impl Planner {
@@ -451,10 +464,21 @@ impl Planner {
             },
             Command::Enable => match self.state {
                 State::Active(_) => Action::AlreadyActive,
-                State::Idle => Action::Enable {
-                    strategy: self.selected,
-                    controller: self.build(self.selected, &self.config.control)?,
-                },
+                State::Idle => {
+                    let outside = self
+                        .config
+                        .control
+                        .virtual_mass_of(self.selected)
+                        .zip(self.x_m)
+                        .is_some_and(|(vm, x)| !vm.workspace_contains(&x));
+                    if outside {
+                        return Err(CommandError::OutsideWorkspace);
+                    }
+                    Action::Enable {
+                        strategy: self.selected,
+                        controller: self.build(self.selected, &self.config.control)?,
+                    }
+                }
                 _ => return Err(not_allowed),
             },
             Command::Disable => match self.state {
@@ -539,6 +563,16 @@ impl Planner {
                     controller: None,
                 });
             }
+            ParamId::StreamingWatchdogTimeoutMs => {
+                if !(0.0..=60_000.0).contains(&v) {
+                    return Err(bad);
+                }
+                config.streaming_watchdog_timeout_ms = v as u32;
+                return Ok(Action::Configure {
+                    config,
+                    controller: None,
+                });
+            }
             ParamId::VelocityThresholdMPerS => {
                 if !(0.01..=2.0).contains(&v) {
                     return Err(bad);
@@ -592,6 +626,9 @@ pub struct App {
     monitor: Monitor,
     mode: Mode,
     homed: bool,
+    /// The last estimate was taken with the encoders referenced (false in
+    /// the tick that homed by assumption: its estimate predates it).
+    estimate_homed: bool,
     home_requested: bool,
     /// The first limit the last tick found violated (even while faulted):
     /// a fault cannot be cleared while its cause persists.
@@ -648,6 +685,7 @@ impl App {
             monitor: Monitor::new(&config.limits, config.period_s()),
             mode: Mode::Boot,
             homed: false,
+            estimate_homed: false,
             home_requested: config.homing.home_on_boot,
             cause: None,
             applied_v: Vector3::zeros(),
@@ -828,6 +866,9 @@ impl App {
             selected: self.selected,
             state: self.state(),
             cause: self.cause,
+            x_m: self
+                .estimate_homed
+                .then_some(self.measurement().configuration.x_m),
         }
     }
 
@@ -959,6 +1000,7 @@ impl App {
             self.heartbeat_pending = false;
         }
         let est = self.estimator.update(frame, self.homed);
+        self.estimate_homed = self.homed;
         clock.stage_done(Stage::Estimation);
         let m = est.measurement;
         self.local_model.switch();
@@ -1238,18 +1280,18 @@ impl App {
     }
 
     fn active(&mut self, now_us: u64, est: &Estimate, commanded: &Commanded) -> Result<Step, FaultKind> {
-        let timeout = self.config.watchdog_timeout_ms;
+        let dt = self.config.period_s();
+        let Mode::Active { strategy, controller } = &mut self.mode else {
+            return Ok(Step::zero(&est.measurement));
+        };
+        let strategy = *strategy;
+        let timeout = self.config.link_timeout_ms(strategy);
         if self.config.require_heartbeat
             && timeout > 0
             && now_us.saturating_sub(self.last_heartbeat_us) > ms_to_us(timeout)
         {
             return Err(FaultKind::LinkLost);
         }
-        let dt = self.config.period_s();
-        let Mode::Active { strategy, controller } = &mut self.mode else {
-            return Ok(Step::zero(&est.measurement));
-        };
-        let strategy = *strategy;
         let Some(controller) = controller else {
             return self.application(strategy, est, commanded);
         };

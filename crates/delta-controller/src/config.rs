@@ -131,6 +131,10 @@ pub struct Config {
     pub require_heartbeat: bool,
     /// Link timeout, ms (200; 0 disables the watchdog).
     pub watchdog_timeout_ms: u32,
+    /// Link timeout in the streaming modes (force command, local model),
+    /// ms (10: the host streams every tick there, and a haptic loop that
+    /// has stopped must not leave its last force on the hand; 0 disables).
+    pub streaming_watchdog_timeout_ms: u32,
     /// Where tick overruns are measured ([`OverrunDetection::Timestamps`]).
     pub overrun_detection: OverrunDetection,
     /// Homing settings.
@@ -217,12 +221,24 @@ impl Config {
             },
             require_heartbeat: true,
             watchdog_timeout_ms: 200,
+            streaming_watchdog_timeout_ms: 10,
             overrun_detection: OverrunDetection::Timestamps,
             homing: HomingConfig::default(),
             initial_strategy: Strategy::Impedance,
             model,
             control,
             force_command: ForceCommandConfig::default(),
+        }
+    }
+
+    /// The link timeout while `strategy` is Active, ms (0: none):
+    /// [`Config::streaming_watchdog_timeout_ms`] in the streaming modes,
+    /// [`Config::watchdog_timeout_ms`] otherwise.
+    pub fn link_timeout_ms(&self, strategy: Strategy) -> u32 {
+        if strategy.is_streaming() {
+            self.streaming_watchdog_timeout_ms
+        } else {
+            self.watchdog_timeout_ms
         }
     }
 

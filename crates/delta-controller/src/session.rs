@@ -252,8 +252,10 @@ impl Session {
     /// tells the host: `Fault { LinkLost }` and a braking `Actuation` for the
     /// last tick. Returns true when it fired (once per silence).
     pub fn link_idle<P: Port>(&mut self, idle_us: u64, port: &mut P) -> bool {
-        let timeout_us = u64::from(self.app.config().watchdog_timeout_ms) * 1000;
-        if self.watchdog_fired || !self.link_watchdog_armed() || idle_us <= timeout_us {
+        let Some(timeout_ms) = self.armed_timeout_ms() else {
+            return false;
+        };
+        if self.watchdog_fired || idle_us <= u64::from(timeout_ms) * 1000 {
             return false;
         }
         self.watchdog_fired = true;
@@ -275,10 +277,17 @@ impl Session {
     /// with a timeout and the app is Active. A board that sleeps between
     /// bytes polls while this holds.
     pub fn link_watchdog_armed(&self) -> bool {
+        self.armed_timeout_ms().is_some()
+    }
+
+    /// The link timeout in effect, ms, if the watchdog is armed.
+    fn armed_timeout_ms(&self) -> Option<u32> {
         let config = self.app.config();
-        config.require_heartbeat
-            && config.watchdog_timeout_ms > 0
-            && matches!(self.app.state(), crate::State::Active(_))
+        let crate::State::Active(strategy) = self.app.state() else {
+            return None;
+        };
+        let timeout_ms = config.link_timeout_ms(strategy);
+        (config.require_heartbeat && timeout_ms > 0).then_some(timeout_ms)
     }
 
     /// Feeds one byte from the host; replies go to `port`.

@@ -277,7 +277,14 @@ impl Strategy {
     /// all but [`Strategy::ForceCommand`] and [`Strategy::LocalModel`],
     /// whose input streams from the host and which the device app renders.
     pub fn is_implemented(self) -> bool {
-        !matches!(self, Self::ForceCommand | Self::LocalModel)
+        !self.is_streaming()
+    }
+
+    /// True for the application modes, [`Strategy::ForceCommand`] and
+    /// [`Strategy::LocalModel`]: their input streams from the host, so the
+    /// device's link watchdog is tighter in them.
+    pub fn is_streaming(self) -> bool {
+        matches!(self, Self::ForceCommand | Self::LocalModel)
     }
 }
 
@@ -671,6 +678,17 @@ impl<T: Real> ControlParams<T> {
                 ..d.modal
             },
             ..d
+        }
+    }
+
+    /// The virtual mass whose position is `strategy`'s reference
+    /// (admittance, force, modal); `None` for the others.
+    pub fn virtual_mass_of(&self, strategy: Strategy) -> Option<&VirtualMassParams<T>> {
+        match strategy {
+            Strategy::Admittance => Some(&self.admittance.virtual_mass),
+            Strategy::Force => Some(&self.force.virtual_mass),
+            Strategy::Modal => Some(&self.modal.virtual_mass),
+            _ => None,
         }
     }
 

@@ -866,6 +866,24 @@ impl<T: Real> VirtualMassParams<T> {
         ]
     }
 
+    /// True when `position_m` lies inside the [`Self::workspace`] box (its
+    /// walls included; an axis without a wall is unbounded). A reference
+    /// starting outside would be thrown at the box by its stiff walls.
+    ///
+    /// ```
+    /// use delta_core::environment::VirtualMassParams;
+    /// use delta_core::nalgebra::Vector3;
+    /// let p = VirtualMassParams::<f32>::default(); // z ∈ [0.082, 0.12] m
+    /// assert!(p.workspace_contains(&Vector3::new(0.0, 0.0, 0.091)));
+    /// assert!(!p.workspace_contains(&Vector3::new(0.0, 0.0, 0.05)));
+    /// ```
+    pub fn workspace_contains(&self, position_m: &Vector3<T>) -> bool {
+        self.workspace
+            .iter()
+            .zip(position_m.iter())
+            .all(|(w, &x)| w.lower_m.map_or(true, |lo| x >= lo) && w.upper_m.map_or(true, |hi| x <= hi))
+    }
+
     /// Which axes of a reference at `position_m` are on the workspace box:
     /// the box wall per axis.
     pub fn workspace_contacts(&self, position_m: &Vector3<T>) -> [Option<T>; 3] {

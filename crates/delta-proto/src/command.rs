@@ -78,6 +78,10 @@ pub enum Refusal {
         /// The fault that persists.
         code: FaultCode,
     },
+    /// Enable: the platform is outside the selected strategy's reference
+    /// workspace (its virtual mass would be thrown at the box): home first.
+    /// Protocol 1.2.
+    OutsideWorkspace,
 }
 
 impl core::fmt::Display for Refusal {
@@ -87,6 +91,10 @@ impl core::fmt::Display for Refusal {
             Self::InvalidValue { param } => write!(f, "invalid value for {param} ({})", param.unit()),
             Self::ControlLaw => write!(f, "the control law cannot be built from these parameters"),
             Self::CausePersists { code } => write!(f, "the cause of the {code} fault is still present"),
+            Self::OutsideWorkspace => write!(
+                f,
+                "the platform is outside the strategy's reference workspace (home first)"
+            ),
         }
     }
 }

@@ -51,11 +51,14 @@ pub enum ParamId {
     /// The platform velocity threshold: faster → brake and
     /// `Fault(VelocityLimit)`, m/s (1.0; 0.01 ≤ v ≤ 2). Protocol 1.2.
     VelocityThresholdMPerS = 17,
+    /// The link timeout in the streaming modes (force command, local
+    /// model), ms (10; 0 disables; ≤ 60 000). Protocol 1.2.
+    StreamingWatchdogTimeoutMs = 18,
 }
 
 impl ParamId {
     /// All parameters, index = code.
-    pub const ALL: [ParamId; 18] = [
+    pub const ALL: [ParamId; 19] = [
         ParamId::WallStiffnessPerM,
         ParamId::WallDampingSPerM,
         ParamId::HorizontalWallZM,
@@ -74,6 +77,7 @@ impl ParamId {
         ParamId::LinkWatchdog,
         ParamId::ForceCommandMaxAgeMs,
         ParamId::VelocityThresholdMPerS,
+        ParamId::StreamingWatchdogTimeoutMs,
     ];
 
     /// The numeric code (`as u8`).
@@ -103,6 +107,7 @@ impl ParamId {
             Self::LinkWatchdog => "link-watchdog",
             Self::ForceCommandMaxAgeMs => "force-command-max-age",
             Self::VelocityThresholdMPerS => "velocity-threshold",
+            Self::StreamingWatchdogTimeoutMs => "streaming-watchdog-timeout",
         }
     }
 
@@ -117,7 +122,7 @@ impl ParamId {
             Self::VirtualStiffnessNPerM => "N/m",
             Self::VirtualDampingNSPerM => "N*s/m",
             Self::VoltageLimitV | Self::HomingVoltageV => "V",
-            Self::WatchdogTimeoutMs | Self::ForceCommandMaxAgeMs => "ms",
+            Self::WatchdogTimeoutMs | Self::ForceCommandMaxAgeMs | Self::StreamingWatchdogTimeoutMs => "ms",
             Self::GravityCompensation | Self::LinkWatchdog => "",
             Self::PdKpNmPerRad => "N*m/rad",
             Self::PdKdNmSPerRad => "N*m*s/rad",

@@ -209,6 +209,81 @@ fn watchdog_fires_only_when_required_and_active() {
     assert_eq!(out.telemetry.state, StateId::Active);
 }
 
+/// A virtual-mass strategy is not enabled with the platform outside its
+/// reference's workspace box (the box's stiff walls would throw the
+/// reference, and the platform with it, at the box); impedance is.
+#[test]
+fn enable_is_refused_outside_the_reference_workspace() {
+    let sagged = [0.0, 0.0, 0.05];
+    // Homed by assumption, then one estimate with the referenced encoders.
+    let at = |x_m| {
+        let (mut app, _) = homed_at(x_m);
+        app.tick(1000, &SensorFrame::default());
+        app
+    };
+    for strategy in [Strategy::Admittance, Strategy::Force, Strategy::Modal] {
+        let mut app = at(sagged);
+        app.handle(&Command::SelectStrategy(strategy)).unwrap();
+        let e = app.handle(&Command::Enable).unwrap_err();
+        assert_eq!(e, CommandError::OutsideWorkspace, "{strategy}");
+        assert_eq!(e.refusal(), delta_proto::Refusal::OutsideWorkspace);
+        assert_eq!(app.state(), State::Idle);
+        // At home it is enabled.
+        let mut app = at(HOME);
+        app.handle(&Command::SelectStrategy(strategy)).unwrap();
+        app.handle(&Command::Enable).unwrap();
+        assert_eq!(app.state(), State::Active(strategy));
+    }
+    let mut app = at(sagged);
+    app.handle(&Command::Enable).unwrap();
+    assert_eq!(app.state(), State::Active(Strategy::Impedance));
+}
+
+/// In the streaming modes the link timeout is the streaming one (10 ms by
+/// default), in the other strategies the general one (200 ms).
+#[test]
+fn the_streaming_modes_have_the_tighter_link_timeout() {
+    let start = |strategy: Strategy| {
+        let mut c = lockstep_config();
+        c.require_heartbeat = true;
+        let q = delta_core::kinematics::inverse_kinematics(&c.model.geometry, &Vector3::from(HOME)).unwrap();
+        c.homing.mode = delta_controller::HomingMode::AssumeAtPower { theta_rad: q.into() };
+        assert_eq!(
+            (c.watchdog_timeout_ms, c.streaming_watchdog_timeout_ms),
+            (200, 10)
+        );
+        let mut app = App::new(c).unwrap();
+        let mut t = 0;
+        tick_n(&mut app, &mut t, 1, &SensorFrame::default());
+        app.handle(&Command::SelectStrategy(strategy)).unwrap();
+        app.handle(&Command::Enable).unwrap();
+        app.heartbeat();
+        (app, t)
+    };
+    for strategy in [Strategy::ForceCommand, Strategy::LocalModel] {
+        let (mut app, mut t) = start(strategy);
+        // The heartbeat is taken at the next tick; 10 ms after it: Active.
+        let out = tick_n(&mut app, &mut t, 11, &SensorFrame::default());
+        assert_eq!(out.telemetry.state, StateId::Active, "{strategy}");
+        let out = tick_n(&mut app, &mut t, 1, &SensorFrame::default());
+        assert_eq!(app.state(), State::Fault(FaultKind::LinkLost), "{strategy}");
+        assert!(out.actuation.brake, "{strategy}");
+    }
+    // Impedance: still Active 100 ms after the last heartbeat.
+    let (mut app, mut t) = start(Strategy::Impedance);
+    let out = tick_n(&mut app, &mut t, 100, &SensorFrame::default());
+    assert_eq!(out.telemetry.state, StateId::Active);
+    // The streaming timeout is a parameter (0 disables it).
+    let (mut app, mut t) = start(Strategy::ForceCommand);
+    app.handle(&Command::SetParameter {
+        id: ParamId::StreamingWatchdogTimeoutMs,
+        value: 0.0,
+    })
+    .unwrap();
+    let out = tick_n(&mut app, &mut t, 500, &SensorFrame::default());
+    assert_eq!(out.telemetry.state, StateId::Active);
+}
+
 #[test]
 fn impedance_in_free_space_outputs_the_gravity_holding_duty() {
     let (mut app, theta) = homed_at(HOME);
@@ -492,7 +567,8 @@ fn parameters_are_validated_and_applied() {
     assert_eq!(ParamId::try_from(14), Ok(ParamId::HomingVoltageV));
     assert_eq!(ParamId::try_from(16), Ok(ParamId::ForceCommandMaxAgeMs));
     assert_eq!(ParamId::try_from(17), Ok(ParamId::VelocityThresholdMPerS));
-    assert_eq!(ParamId::try_from(18), Err(18));
+    assert_eq!(ParamId::try_from(18), Ok(ParamId::StreamingWatchdogTimeoutMs));
+    assert_eq!(ParamId::try_from(19), Err(19));
     assert!(app
         .handle(&Command::SetParameter {
             id: ParamId::VelocityThresholdMPerS,
