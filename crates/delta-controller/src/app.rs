@@ -320,6 +320,10 @@ pub struct Outputs {
 struct StallTracker {
     anchor_counts: i32,
     anchor_us: u64,
+    /// Stopped once under the seek voltage: now pushed with the confirm
+    /// voltage.
+    confirming: bool,
+    /// Stayed put under the confirm voltage: at the stop.
     stalled: bool,
 }
 
@@ -339,6 +343,7 @@ impl Homing {
         let arm = |c| StallTracker {
             anchor_counts: c,
             anchor_us: now_us,
+            confirming: false,
             stalled: false,
         };
         Self {
@@ -531,6 +536,7 @@ impl Planner {
                 }
                 config.limits.max_voltage_v = v;
                 config.homing.voltage_v = config.homing.voltage_v.min(v);
+                config.homing.confirm_voltage_v = config.homing.confirm_voltage_v.min(v);
                 return Ok(Action::Configure {
                     config,
                     controller: None,
@@ -588,6 +594,7 @@ impl Planner {
                     return Err(bad);
                 }
                 config.homing.voltage_v = v;
+                config.homing.confirm_voltage_v = config.homing.confirm_voltage_v.max(v);
                 return Ok(Action::Configure {
                     config,
                     controller: None,
@@ -1137,7 +1144,12 @@ impl App {
                 arm.anchor_counts = c;
                 arm.anchor_us = now_us;
             } else if now_us.saturating_sub(arm.anchor_us) >= stall_us {
-                arm.stalled = true;
+                if arm.confirming {
+                    arm.stalled = true;
+                } else {
+                    arm.confirming = true;
+                    arm.anchor_us = now_us;
+                }
             }
         }
         if h.arms.iter().all(|a| a.stalled) {
@@ -1151,8 +1163,15 @@ impl App {
         } else if now_us.saturating_sub(h.seek_started_us) > ms_to_us(hc.seek_timeout_ms) {
             return Err(FaultKind::HomingTimeout);
         }
+        let drive = Vector3::from_fn(|k, _| {
+            if h.arms[k].confirming {
+                hc.confirm_voltage_v
+            } else {
+                hc.voltage_v
+            }
+        });
         self.mode = Mode::Homing(h);
-        Ok(Step::drive(Vector3::repeat(hc.voltage_v), m))
+        Ok(Step::drive(drive, m))
     }
 
     fn homing_move(&mut self, mut h: Homing, now_us: u64, est: &Estimate) -> Result<Step, FaultKind> {

@@ -61,6 +61,15 @@ pub struct HomingConfig {
     /// Constant motor voltage while seeking the stop, V (> 0: towards the
     /// upper stop; default 1.0 V).
     pub voltage_v: f32,
+    /// Voltage that confirms a stall, V (3.0; ≥ `voltage_v`): an arm that
+    /// stops under `voltage_v` is pushed with this for another
+    /// [`HomingConfig::stall_ms`]; only an arm that stays put under it is at
+    /// the stop (one that moves was held by its load and seeks on at this
+    /// voltage). α·3 V = 0.095 N·m exceeds the largest gravity torque on a
+    /// joint within the stops, 0.075 N·m (θ = (0, 1.0, 1.45) rad: one arm
+    /// down, the others up, where 1 V cannot lift it), plus the dry
+    /// friction; at the stop it is 0.7 A, below the continuous current.
+    pub confirm_voltage_v: f32,
     /// An arm is stalled when its count moved by at most
     /// [`HomingConfig::stall_counts`] for this long, ms (100).
     pub stall_ms: u32,
@@ -93,6 +102,7 @@ impl Default for HomingConfig {
             mode: HomingMode::UpperStop,
             home_on_boot: false,
             voltage_v: 1.0,
+            confirm_voltage_v: 3.0,
             stall_ms: 100,
             stall_counts: 1,
             seek_timeout_ms: 10_000,
@@ -267,6 +277,12 @@ impl Config {
             "homing.voltage_v",
             h.voltage_v,
             f32::MIN_POSITIVE,
+            self.limits.max_voltage_v,
+        )?;
+        validate::in_range(
+            "homing.confirm_voltage_v",
+            h.confirm_voltage_v,
+            h.voltage_v,
             self.limits.max_voltage_v,
         )?;
         if h.stall_ms == 0 {

@@ -34,3 +34,31 @@ fn homing_on_the_simulated_plant_ends_idle_at_home() {
     }
     assert_eq!(out.actuation.duty, [0, 0, 0]);
 }
+
+/// Homing from one arm resting on its lower stop and the others up
+/// (θ = (0, 1.0, 1.45) rad, where gravity holds arm 1 down with 0.075 N·m
+/// and the 1 V seek cannot lift it): the confirm push finds that arm was
+/// not at the upper stop, and homing still ends Idle at home with the
+/// encoders referenced correctly (with a stall at 1 V taken for the stop,
+/// arm 1 would be referenced 1.45 rad wrong).
+#[test]
+fn homing_from_an_arm_on_its_lower_stop_ends_at_home() {
+    use delta_core::nalgebra::Vector3;
+    use delta_sim::{PlantSim, SimConfig};
+    let cfg = SimConfig::default();
+    let theta = Vector3::new(0.0, 1.0, 1.45);
+    let x = delta_core::kinematics::forward_kinematics(&cfg.model.geometry, &theta).unwrap();
+    let z = Vector3::zeros();
+    let mut plant = PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).unwrap();
+    let mut app = App::new(lockstep_config()).unwrap();
+    let (out, _) = run(&mut app, &mut plant, 5_000, 12_000, |app, out, _| {
+        out.telemetry.state == StateId::Idle || matches!(app.state(), State::Fault(_))
+    });
+    assert_eq!(app.state(), State::Idle, "{:?}", app.state());
+    let x = plant.truth().x_m;
+    let err = (x - Vector3::new(0.0, 0.0, 0.091)).norm();
+    assert!(err < 1e-3, "true position {x} is {err} m from home");
+    for i in 0..3 {
+        assert!((f64::from(out.telemetry.theta_rad[i]) - plant.truth().theta_rad[i]).abs() < 2e-3);
+    }
+}
