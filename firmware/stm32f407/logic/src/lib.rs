@@ -6,6 +6,9 @@
 //! * [`dma`]: DMA buffers shared with a stream, the stream flag layout.
 //! * [`rx_ring`]: reading a circular receive DMA stream (USART RX).
 //! * [`tx_queue`]: the transmit queue sent by DMA in contiguous chunks.
+//! * [`usb_tx`]: the USB transmit queue cut into 64-byte bulk packets.
+//! * [`port`]: the host port (UART or USB) and the telemetry decimation
+//!   per port.
 //! * [`direction`]: glitch-free direction changes of a sign/magnitude
 //!   H-bridge behind preloaded compare registers.
 //! * [`encoder`]: 16/32-bit counter extension, timer input-filter times.
@@ -33,9 +36,11 @@ pub mod encoder;
 pub mod force;
 pub mod iwdg;
 pub mod monitor;
+pub mod port;
 pub mod rx_ring;
 pub mod timing;
 pub mod tx_queue;
+pub mod usb_tx;
 
 /// Polls `ready` at most `max_polls` times; true as soon as it holds. The
 /// board's only way of waiting for hardware: every wait has a bound, and

@@ -1,0 +1,174 @@
+//! The host port: which of the board's two links (USART2, USB CDC-ACM)
+//! carries the session, and how often the tick hands telemetry to it.
+//!
+//! **Rule.** The port a `Hello` arrived on last is the host port: replies,
+//! telemetry and `State` go there and nowhere else. Before any `Hello` it
+//! is the UART. Both ports keep decoding what they receive (one frame
+//! decoder each), so commands are taken from either; only the outgoing
+//! side follows the host port. A USB unplug does not move the port back:
+//! it is link silence like a pulled UART cable, and the controller's link
+//! watchdog handles it. A host on the other port takes over by sending
+//! `Hello`.
+//!
+//! **Decimation per port.** The UART sends one telemetry (and `State`)
+//! record every [`UART_TELEMETRY_DECIMATION`] ticks (50 Hz at 1 kHz: a
+//! record is ≈ 110 bytes, 10 ms at 115 200 Bd); USB full speed carries one
+//! every tick ([`USB_TELEMETRY_DECIMATION`]).
+
+use core::sync::atomic::{AtomicU8, Ordering};
+
+/// Ticks per telemetry record on the UART: 1 kHz / 20 = 50 Hz.
+pub const UART_TELEMETRY_DECIMATION: u32 = 20;
+/// Ticks per telemetry record on USB: every tick (1 kHz).
+pub const USB_TELEMETRY_DECIMATION: u32 = 1;
+
+/// One of the board's links to the host.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Port {
+    /// USART2 (PA2/PA3), 115 200 Bd: the debug / processor-in-the-loop link.
+    Uart,
+    /// USB CDC-ACM on OTG-FS (PA11/PA12): `/dev/ttyACM0` on the host.
+    Usb,
+}
+
+impl Port {
+    /// Ticks per telemetry record on this port.
+    pub const fn telemetry_decimation(self) -> u32 {
+        match self {
+            Port::Uart => UART_TELEMETRY_DECIMATION,
+            Port::Usb => USB_TELEMETRY_DECIMATION,
+        }
+    }
+
+    /// Short name for logs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Port::Uart => "uart",
+            Port::Usb => "usb",
+        }
+    }
+
+    const fn to_u8(self) -> u8 {
+        match self {
+            Port::Uart => 0,
+            Port::Usb => 1,
+        }
+    }
+
+    const fn from_u8(v: u8) -> Self {
+        match v {
+            1 => Port::Usb,
+            _ => Port::Uart,
+        }
+    }
+}
+
+/// The host port, shared by the receive interrupts (which set it), the
+/// tick (decimation) and the transmit task (routing): one atomic byte, no
+/// lock.
+#[derive(Debug)]
+pub struct HostPort(AtomicU8);
+
+impl HostPort {
+    /// The UART, until a `Hello` arrives.
+    pub const fn new() -> Self {
+        Self(AtomicU8::new(Port::Uart.to_u8()))
+    }
+
+    /// A `Hello` (any protocol version: the reply must reach the host that
+    /// sent it) arrived on `port`: it is the host port from now on. True
+    /// when that changed the port.
+    pub fn on_hello(&self, port: Port) -> bool {
+        Port::from_u8(self.0.swap(port.to_u8(), Ordering::AcqRel)) != port
+    }
+
+    /// The current host port.
+    pub fn get(&self) -> Port {
+        Port::from_u8(self.0.load(Ordering::Acquire))
+    }
+}
+
+impl Default for HostPort {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Counts ticks between telemetry records; the period is given at each
+/// tick (it follows the host port).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Decimator {
+    count: u32,
+}
+
+impl Decimator {
+    /// Starts counting.
+    pub const fn new() -> Self {
+        Self { count: 0 }
+    }
+
+    /// One tick: true when a record is due, at most every `every` ticks
+    /// (0 counts as 1). After a change to a shorter period the next record
+    /// is due at once if the count already reached it.
+    pub fn due(&mut self, every: u32) -> bool {
+        self.count += 1;
+        if self.count >= every {
+            self.count = 0;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_last_hello_selects_the_port() {
+        let p = HostPort::new();
+        assert_eq!(p.get(), Port::Uart, "the UART before any Hello");
+        assert!(p.on_hello(Port::Usb));
+        assert_eq!(p.get(), Port::Usb);
+        assert!(!p.on_hello(Port::Usb), "a repeated Hello changes nothing");
+        assert_eq!(p.get(), Port::Usb);
+        assert!(p.on_hello(Port::Uart));
+        assert_eq!(p.get(), Port::Uart);
+    }
+
+    fn records_in(ticks: u32, d: &mut Decimator, every: u32) -> u32 {
+        (0..ticks).filter(|_| d.due(every)).count() as u32
+    }
+
+    #[test]
+    fn decimation_follows_the_port() {
+        let mut d = Decimator::new();
+        // 1 s of ticks on each port.
+        assert_eq!(records_in(1000, &mut d, Port::Uart.telemetry_decimation()), 50);
+        assert_eq!(records_in(1000, &mut d, Port::Usb.telemetry_decimation()), 1000);
+        assert_eq!(records_in(1000, &mut d, Port::Uart.telemetry_decimation()), 50);
+    }
+
+    #[test]
+    fn uart_records_are_evenly_spaced_and_a_switch_to_usb_is_immediate() {
+        let mut d = Decimator::new();
+        let due: std::vec::Vec<bool> = (0..45).map(|_| d.due(UART_TELEMETRY_DECIMATION)).collect();
+        let at: std::vec::Vec<usize> = due
+            .iter()
+            .enumerate()
+            .filter(|(_, &x)| x)
+            .map(|(i, _)| i)
+            .collect();
+        assert_eq!(at, [19, 39]);
+        // 5 ticks into the next UART period: USB sends at the next tick.
+        assert!(d.due(USB_TELEMETRY_DECIMATION));
+        assert!(d.due(USB_TELEMETRY_DECIMATION));
+    }
+
+    #[test]
+    fn a_zero_period_means_every_tick() {
+        let mut d = Decimator::new();
+        assert_eq!(records_in(10, &mut d, 0), 10);
+    }
+}
