@@ -1,5 +1,14 @@
 //! System clocks: a bounded HSE start, the clock security system, then the
-//! HAL's PLL set-up (SYSCLK 168 MHz, APB1 42 MHz, APB2 84 MHz).
+//! HAL's PLL set-up (SYSCLK 168 MHz, APB1 42 MHz, APB2 84 MHz, and the
+//! 48 MHz of USB OTG-FS from the PLL's Q output).
+//!
+//! **48 MHz.** The PLL input is divided to 2 MHz (M = 4 from the 8 MHz
+//! crystal, M = 8 from the 16 MHz HSI), multiplied to a 336 MHz VCO
+//! (N = 168), divided by P = 2 for SYSCLK = 168 MHz and by Q = 7 for
+//! 336 / 7 = 48 MHz exactly (RM0090 §7.3.2 RCC_PLLCFGR; the USB core needs
+//! 48 MHz ±0.25 %). `require_pll48clk` makes the HAL choose Q for 48 MHz
+//! and report it (`Clocks::pll48clk`); `init` starts USB only when that is
+//! exactly 48 000 000 Hz.
 //!
 //! The HAL's `freeze` waits for HSERDY without a limit; here the HSE is
 //! started first and given [`HSE_STARTUP_SPINS`] polls (≥ 100 ms at the
@@ -58,6 +67,11 @@ pub fn setup(rcc: pac::RCC) -> (Clocks, Source) {
         Source::Hse => cfgr.use_hse(HSE_HZ.Hz()),
         Source::Hsi => cfgr,
     };
-    let clocks = cfgr.sysclk(168.MHz()).pclk1(42.MHz()).pclk2(84.MHz()).freeze();
+    let clocks = cfgr
+        .sysclk(168.MHz())
+        .pclk1(42.MHz())
+        .pclk2(84.MHz())
+        .require_pll48clk()
+        .freeze();
     (clocks, source)
 }

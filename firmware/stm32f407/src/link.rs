@@ -13,12 +13,7 @@ use delta_proto::{
 /// also the TIM7 rate).
 pub const TICK_RATE_HZ: u32 = 1000;
 
-/// Every this many ticks one telemetry frame is sent: 1 kHz / 20 = 50 Hz.
-/// A telemetry frame is ≈ 110 bytes on the wire, ≈ 10 ms at 115 200 Bd, so
-/// 50 Hz uses about half the link and leaves room for replies.
-pub const TELEMETRY_DECIMATION: u32 = 20;
-
-/// What the serial receive interrupts (and the tick, for the local Home)
+/// What the receive interrupts of both links (and the tick, for the local Home)
 /// hand to the command task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Incoming {
@@ -38,7 +33,8 @@ pub enum Incoming {
 pub enum Outgoing {
     /// Answer a `Hello`.
     HelloReply,
-    /// One decimated telemetry record from the tick.
+    /// One telemetry record from the tick (every tick on USB, every 20th on
+    /// the UART: `delta_board_logic::port`).
     Telemetry(Telemetry),
     /// The app entered the Fault state: code and detail.
     Fault(FaultCode, u16),

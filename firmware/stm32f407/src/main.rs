@@ -68,6 +68,7 @@ pub mod pwm;
 pub mod safe_state;
 pub mod serial;
 pub mod tick_timer;
+pub mod usb;
 pub mod watchdog;
 
 use stm32f4xx_hal::pac;
@@ -102,6 +103,7 @@ mod app {
     use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
     use delta_board_logic::monitor::{BoardConditions, BoardFault, Freshness, HeldButton};
+    use delta_board_logic::port::{Decimator, HostPort, Port};
     use delta_controller::session::{AckVerdict, Acks};
     use delta_controller::{App, Config, Device, FaultKind, OverrunDetection, State};
     use delta_proto::{
@@ -119,11 +121,12 @@ mod app {
     use crate::dma::{IntoController, Stream};
     use crate::encoders::LegEncoder;
     use crate::force_adc::{ForceAdc, LatchedForce};
-    use crate::link::{self, Incoming, Outgoing, TELEMETRY_DECIMATION, TICK_RATE_HZ};
+    use crate::link::{self, Incoming, Outgoing, TICK_RATE_HZ};
     use crate::pins::{self, AliveLed, FaultLed, HomeButton, MotorEnablePin, Pins, Ports};
     use crate::pwm::{Motor, Pwm};
     use crate::serial::{self, SerialRx, SerialTx};
     use crate::tick_timer::TickTimer;
+    use crate::usb::{self as usb_link, Bus, EpMemory, UsbPort, UsbTx, EP_MEMORY_WORDS, USB_CLOCK_HZ};
     use crate::watchdog::{self, Watchdog};
     use crate::{force_adc, safe_state};
 
@@ -154,11 +157,25 @@ mod app {
     static CMD_DROPPED: AtomicU32 = AtomicU32::new(0);
     /// Force ADC restarts after an overrun or DMA error.
     static ADC_RESTARTS: AtomicU32 = AtomicU32::new(0);
+    /// Bytes received over USB.
+    static USB_RX_BYTES: AtomicU32 = AtomicU32::new(0);
+    /// The port replies and telemetry go to: the one the last `Hello`
+    /// arrived on (`delta_board_logic::port`).
+    static HOST_PORT: HostPort = HostPort::new();
 
     /// The receive side shared by the two RX interrupts (same priority).
     #[derive(Debug)]
     pub struct RxSide {
         serial: SerialRx,
+        decoder: HostDecoder<MAX_FRAME>,
+        cmd_tx: Sender<'static, Incoming, CMD_CAPACITY>,
+    }
+
+    /// The USB side, owned by its interrupt: the device, its own frame
+    /// decoder, the command channel.
+    #[derive(Debug)]
+    pub struct UsbSide {
+        port: UsbPort,
         decoder: HostDecoder<MAX_FRAME>,
         cmd_tx: Sender<'static, Incoming, CMD_CAPACITY>,
     }
@@ -180,7 +197,9 @@ mod app {
         /// reported to the controller at the start of this one.
         overran: bool,
         out: Sender<'static, Outgoing, OUT_CAPACITY>,
-        decimation: u32,
+        /// Ticks to the next telemetry record (its period follows the
+        /// host port).
+        decimation: Decimator,
         /// The fault last reported to the host (code, detail).
         reported_fault: Option<(FaultCode, u16)>,
     }
@@ -190,6 +209,7 @@ mod app {
         device: Dev,
         tx: SerialTx,
         rx: RxSide,
+        usb_tx: UsbTx,
     }
 
     #[local]
@@ -198,11 +218,14 @@ mod app {
         out_cmd: Sender<'static, Outgoing, OUT_CAPACITY>,
         out_rx: Receiver<'static, Outgoing, OUT_CAPACITY>,
         cmd_rx: Receiver<'static, Incoming, CMD_CAPACITY>,
+        /// `None` when the clock tree gave no exact 48 MHz from the crystal
+        /// (logged).
+        usb: Option<UsbSide>,
         alive_led: AliveLed,
         fault_led: FaultLed,
     }
 
-    #[init]
+    #[init(local = [ep_memory: EpMemory = [0; EP_MEMORY_WORDS], usb_bus: Option<Bus> = None])]
     fn init(cx: init::Context) -> (Shared, Local) {
         let dp = cx.device;
         let mut core = cx.core;
@@ -305,6 +328,8 @@ mod app {
             encoders: _,
             force,
             link: link_pins,
+            usb: usb_pins,
+            usb_power_switch: _,
             alive_led,
             fault_led,
         } = pins;
@@ -372,6 +397,33 @@ mod app {
         let (out_tick, out_rx) = make_channel!(Outgoing, OUT_CAPACITY);
         let out_cmd = out_tick.clone();
 
+        // 12b. USB CDC-ACM on OTG-FS, when the PLL's Q output is exactly
+        //      48 MHz (`clocks.rs`) and comes from the crystal: the HSI's
+        //      ±1 % is beyond USB full speed's ±0.25 %.
+        let usb = match (source, clocks.pll48clk().map(|f| f.raw())) {
+            (Source::Hse, Some(USB_CLOCK_HZ)) => Some(UsbSide {
+                port: usb_link::setup(
+                    stm32f4xx_hal::otg_fs::USB::new(
+                        (dp.OTG_FS_GLOBAL, dp.OTG_FS_DEVICE, dp.OTG_FS_PWRCLK),
+                        usb_pins,
+                        &clocks,
+                    ),
+                    cx.local.ep_memory,
+                    cx.local.usb_bus,
+                ),
+                decoder: HostDecoder::new(),
+                cmd_tx: cmd_tx.clone(),
+            }),
+            (Source::Hsi, _) => {
+                defmt::error!("USB off: running from the HSI (±1 %), USB needs ±0.25 %");
+                None
+            }
+            (Source::Hse, other) => {
+                defmt::error!("USB off: the 48 MHz clock is {} Hz", other.unwrap_or(0));
+                None
+            }
+        };
+
         if commands::spawn().is_err() || telemetry::spawn().is_err() || status::spawn().is_err() {
             defmt::panic!("software task already spawned");
         }
@@ -384,11 +436,15 @@ mod app {
         }
         let timer = TickTimer::start(dp.TIM7);
         defmt::info!(
-            "delta-firmware-stm32f407 {}: tick {} Hz, link {} Bd (DMA), telemetry every {} ticks; homing on a Home command (host, or B1 held {} ms)",
+            "delta-firmware-stm32f407 {}: tick {} Hz, links: UART {} Bd (DMA, telemetry every {} ticks), USB CDC-ACM {:04x}:{:04x} {} (every {} ticks); homing on a Home command (host, or B1 held {} ms)",
             link::FIRMWARE_VERSION,
             TICK_RATE_HZ,
             pins::LINK_BAUD,
-            TELEMETRY_DECIMATION,
+            Port::Uart.telemetry_decimation(),
+            usb_link::VID,
+            usb_link::PID,
+            if usb.is_some() { "on" } else { "off" },
+            Port::Usb.telemetry_decimation(),
             HOME_BUTTON_HOLD_TICKS
         );
 
@@ -401,6 +457,7 @@ mod app {
                     decoder: HostDecoder::new(),
                     cmd_tx,
                 },
+                usb_tx: UsbTx::new(),
             },
             Local {
                 tick: TickParts {
@@ -415,12 +472,13 @@ mod app {
                     force_fresh: Freshness::new(),
                     overran: false,
                     out: out_tick,
-                    decimation: 0,
+                    decimation: Decimator::new(),
                     reported_fault: None,
                 },
                 out_cmd,
                 out_rx,
                 cmd_rx,
+                usb,
                 alive_led,
                 fault_led,
             },
@@ -517,9 +575,7 @@ mod app {
             send_or_count(&mut t.out, Outgoing::Fault(code, detail));
         }
         t.reported_fault = fault;
-        t.decimation += 1;
-        if t.decimation >= TELEMETRY_DECIMATION {
-            t.decimation = 0;
+        if t.decimation.due(HOST_PORT.get().telemetry_decimation()) {
             if let Some(state) = haptic {
                 send_or_count(&mut t.out, Outgoing::State(state));
             }
@@ -541,8 +597,49 @@ mod app {
         }
     }
 
-    /// Drains the RX ring (not inlined: both RX interrupts call it): decodes frames; flags the urgent messages for
-    /// the tick; queues the rest for `commands`.
+    /// One decoded frame from `port` (both links' receive paths): a `Hello`
+    /// makes `port` the host port; the urgent messages are flagged for the
+    /// tick; the rest is queued for `commands`.
+    fn on_frame(
+        result: Result<HostMsg, ProtoError>,
+        port: Port,
+        cmd_tx: &mut Sender<'static, Incoming, CMD_CAPACITY>,
+    ) {
+        let incoming = match result {
+            Ok(HostMsg::Heartbeat) => {
+                FRAMES_OK.fetch_add(1, Ordering::Relaxed);
+                HEARTBEAT.store(true, Ordering::Release);
+                return;
+            }
+            Ok(msg) => {
+                FRAMES_OK.fetch_add(1, Ordering::Relaxed);
+                match msg {
+                    HostMsg::Hello { .. } => {
+                        HOST_PORT.on_hello(port);
+                    }
+                    HostMsg::Command {
+                        command: Command::EmergencyStop,
+                        ..
+                    } => ESTOP.store(true, Ordering::Release),
+                    _ => {}
+                }
+                Incoming::Msg(msg)
+            }
+            Err(ProtoError::VersionMismatch { .. }) => {
+                // A Hello of another major version: answered on its port.
+                HOST_PORT.on_hello(port);
+                FRAME_ERRORS.fetch_add(1, Ordering::Relaxed);
+                Incoming::HelloMismatch
+            }
+            Err(_) => Incoming::FrameError(FRAME_ERRORS.fetch_add(1, Ordering::Relaxed) + 1),
+        };
+        if cmd_tx.try_send(incoming).is_err() {
+            CMD_DROPPED.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Drains the RX ring (not inlined: both RX interrupts call it) into
+    /// the UART's frame decoder.
     #[inline(never)]
     fn drain_rx(rx: &mut RxSide) {
         let RxSide {
@@ -551,34 +648,8 @@ mod app {
             cmd_tx,
         } = rx;
         let drained = serial.drain(|byte| {
-            let Some(result) = decoder.feed(byte) else {
-                return;
-            };
-            let incoming = match result {
-                Ok(HostMsg::Heartbeat) => {
-                    FRAMES_OK.fetch_add(1, Ordering::Relaxed);
-                    HEARTBEAT.store(true, Ordering::Release);
-                    return;
-                }
-                Ok(msg) => {
-                    FRAMES_OK.fetch_add(1, Ordering::Relaxed);
-                    if let HostMsg::Command {
-                        command: Command::EmergencyStop,
-                        ..
-                    } = msg
-                    {
-                        ESTOP.store(true, Ordering::Release);
-                    }
-                    Incoming::Msg(msg)
-                }
-                Err(ProtoError::VersionMismatch { .. }) => {
-                    FRAME_ERRORS.fetch_add(1, Ordering::Relaxed);
-                    Incoming::HelloMismatch
-                }
-                Err(_) => Incoming::FrameError(FRAME_ERRORS.fetch_add(1, Ordering::Relaxed) + 1),
-            };
-            if cmd_tx.try_send(incoming).is_err() {
-                CMD_DROPPED.fetch_add(1, Ordering::Relaxed);
+            if let Some(result) = decoder.feed(byte) {
+                on_frame(result, Port::Uart, cmd_tx);
             }
         });
         let errors = drained.line_errors + u32::from(drained.dma_error);
@@ -605,8 +676,33 @@ mod app {
         cx.shared.tx.lock(|tx| tx.on_interrupt());
     }
 
-    /// Frames outgoing messages into the transmit queue.
-    #[task(priority = 2, shared = [tx], local = [out_rx, fault_led, frame: [u8; MAX_FRAME] = [0; MAX_FRAME]])]
+    /// OTG-FS (below the tick): enumeration and control requests, received
+    /// bytes into the USB frame decoder, the next bulk packet of the
+    /// transmit queue. Also pended by `telemetry` when it queues a frame.
+    #[task(binds = OTG_FS, priority = 3, shared = [usb_tx], local = [usb])]
+    fn usb_fs(mut cx: usb_fs::Context) {
+        let Some(UsbSide {
+            port,
+            decoder,
+            cmd_tx,
+        }) = cx.local.usb.as_mut()
+        else {
+            return;
+        };
+        let configured = port.service();
+        let received = port.receive(|byte| {
+            if let Some(result) = decoder.feed(byte) {
+                on_frame(result, Port::Usb, cmd_tx);
+            }
+        });
+        if received > 0 {
+            USB_RX_BYTES.fetch_add(received as u32, Ordering::Relaxed);
+        }
+        cx.shared.usb_tx.lock(|queue| port.transmit(configured, queue));
+    }
+
+    /// Frames outgoing messages into the transmit queue of the host port.
+    #[task(priority = 2, shared = [tx, usb_tx], local = [out_rx, fault_led, frame: [u8; MAX_FRAME] = [0; MAX_FRAME]])]
     async fn telemetry(mut cx: telemetry::Context) {
         while let Ok(out) = cx.local.out_rx.recv().await {
             match out {
@@ -619,7 +715,14 @@ mod app {
             }
             let msg = link::outgoing_msg(&out);
             match encode_device(&msg, cx.local.frame) {
-                Ok(frame) => cx.shared.tx.lock(|tx| tx.push_frame(frame)),
+                Ok(frame) => match HOST_PORT.get() {
+                    Port::Uart => cx.shared.tx.lock(|tx| tx.push_frame(frame)),
+                    Port::Usb => {
+                        if cx.shared.usb_tx.lock(|queue| queue.push_frame(frame)) {
+                            rtic::pend(pac::Interrupt::OTG_FS);
+                        }
+                    }
+                },
                 Err(e) => defmt::error!("cannot encode a device frame: {}", e),
             }
         }
@@ -643,6 +746,7 @@ mod app {
                 Incoming::LocalHome => (None, Command::Home),
                 Incoming::Msg(HostMsg::Hello { .. }) => {
                     // A new session: the host numbers its commands afresh.
+                    defmt::info!("Hello: host port {}", HOST_PORT.get().name());
                     cx.local.acks.reset();
                     let _ = cx.local.out_cmd.send(Outgoing::HelloReply).await;
                     continue;
@@ -753,7 +857,7 @@ mod app {
     }
 
     /// Green LED heartbeat and a status line each second.
-    #[task(priority = 1, shared = [device, tx], local = [alive_led])]
+    #[task(priority = 1, shared = [device, tx, usb_tx], local = [alive_led])]
     async fn status(mut cx: status::Context) {
         let mut second_half = false;
         loop {
@@ -768,17 +872,26 @@ mod app {
                 .device
                 .lock(|d| (d.app().state().id(), d.app().overruns()));
             let (tx_dropped, tx_errors) = cx.shared.tx.lock(|tx| (tx.dropped_frames(), tx.dma_errors()));
+            let (usb_open, usb_dropped, usb_discarded) = cx
+                .shared
+                .usb_tx
+                .lock(|q| (q.is_open(), q.dropped_frames(), q.discarded_bytes()));
             defmt::info!(
-                "state {} overruns {} tick max {} us | rx ok {} frame err {} line err {} cmd dropped {} | tx dropped {} dma err {} out dropped {} | adc restarts {} | local home dropped {}",
+                "state {} overruns {} tick max {} us | host port {} | rx ok {} frame err {} line err {} cmd dropped {} | uart tx dropped {} dma err {} | usb configured {} rx {} B tx dropped {} discarded {} B | out dropped {} | adc restarts {} | local home dropped {}",
                 state as u8,
                 overruns,
                 TICK_MAX_US.load(Ordering::Relaxed),
+                HOST_PORT.get().name(),
                 FRAMES_OK.load(Ordering::Relaxed),
                 FRAME_ERRORS.load(Ordering::Relaxed),
                 RX_ERRORS.load(Ordering::Relaxed),
                 CMD_DROPPED.load(Ordering::Relaxed),
                 tx_dropped,
                 tx_errors,
+                usb_open,
+                USB_RX_BYTES.load(Ordering::Relaxed),
+                usb_dropped,
+                usb_discarded,
                 OUT_DROPPED.load(Ordering::Relaxed),
                 ADC_RESTARTS.load(Ordering::Relaxed),
                 HOME_DROPPED.load(Ordering::Relaxed),

@@ -23,6 +23,8 @@
 //! | home button                | PA0          | GPIO input, high = pressed | user button B1 (on-board pull-down and RC) |
 //! | force X / Y / Z            | PC1 / PC2 / PC4 | ADC1 IN11 / IN12 / IN14 | free (PC0 is the USB power switch, PC3 the microphone) |
 //! | link TX / RX               | PA2 / PA3    | USART2 (AF7), 115200 8N1 | free                                        |
+//! | USB D− / D+                | PA11 / PA12  | OTG-FS (AF10), CDC-ACM | micro-USB CN5 (USB OTG FS)                   |
+//! | USB power switch enable    | PC0          | GPIO output, high      | STMPS2141 EN, active low: high = the board never drives CN5's VBUS |
 //! | status LED (alive, green)  | PD12         | GPIO                   | LD4 green                                     |
 //! | fault LED (red)            | PD14         | GPIO                   | LD5 red                                       |
 //!
@@ -57,7 +59,7 @@
 //! are fine with them too. Inputs are 5 V tolerant (FT pins) except PC1,
 //! PC2, PC4 (analog, 3.3 V max).
 
-use stm32f4xx_hal::gpio::{self, Analog, Input, Output, PinState, PushPull};
+use stm32f4xx_hal::gpio::{self, Analog, Input, Output, PinState, PushPull, Speed};
 
 /// Direction pin of an H-bridge (port E, number erased so the three motors
 /// share one type).
@@ -88,6 +90,12 @@ pub type PwmPins = (
 pub type BreakPin = gpio::PB12<gpio::Alternate<1>>;
 /// USART2 TX, RX.
 pub type LinkPins = (gpio::PA2<gpio::Alternate<7>>, gpio::PA3<gpio::Alternate<7>>);
+/// OTG-FS D−, D+.
+pub type UsbPins = (gpio::PA11<gpio::Alternate<10>>, gpio::PA12<gpio::Alternate<10>>);
+/// Enable of the Discovery's VBUS power switch (STMPS2141, active low),
+/// for USB host mode only: held high, so the board never drives VBUS on
+/// CN5 (ST's STM32F4-Discovery USB host BSP enables it by driving PC0 low).
+pub type UsbPowerSwitch = gpio::PC0<Output<PushPull>>;
 
 /// TIM1 channel (1-4) of each leg's PWM: legs 0, 1, 2 on CH4, CH2, CH3.
 pub const PWM_CHANNEL: [usize; 3] = [4, 2, 3];
@@ -133,6 +141,10 @@ pub struct Pins {
     pub force: ForcePins,
     /// USART2 TX, RX.
     pub link: LinkPins,
+    /// OTG-FS D−, D+.
+    pub usb: UsbPins,
+    /// The VBUS power switch's enable, high (off).
+    pub usb_power_switch: UsbPowerSwitch,
     /// Green LED.
     pub alive_led: AliveLed,
     /// Red LED.
@@ -197,6 +209,11 @@ impl Pins {
             encoders,
             force: (c.pc1.into_analog(), c.pc2.into_analog(), c.pc4.into_analog()),
             link: (a.pa2.into_alternate(), a.pa3.into_alternate()),
+            usb: (
+                a.pa11.into_alternate().speed(Speed::VeryHigh),
+                a.pa12.into_alternate().speed(Speed::VeryHigh),
+            ),
+            usb_power_switch: c.pc0.into_push_pull_output_in_state(PinState::High),
             alive_led: d.pd12.into_push_pull_output(),
             fault_led: d.pd14.into_push_pull_output(),
         }

@@ -224,6 +224,41 @@ mod tests {
         assert_eq!(q.discarded_bytes(), 100, "closing twice discards once");
     }
 
+    /// 1000 ticks of the board's USB stream (one `State` of at most 97
+    /// bytes and one `Telemetry` of ≈ 110 bytes on the wire each tick, the
+    /// sizes of the top-level README) through a 1024-byte queue, with a
+    /// host that takes at most `packets_per_frame` packets each 1 ms frame
+    /// (a tick): frames dropped, and the deepest the queue got.
+    fn stream_1khz(packets_per_frame: usize) -> (u32, usize) {
+        let mut q = open::<1024>();
+        let mut buf = [0u8; PACKET];
+        let mut deepest = 0;
+        for _ in 0..1000 {
+            q.push_frame(&[0x11; 97]);
+            q.push_frame(&[0x22; 110]);
+            deepest = deepest.max(q.len());
+            for _ in 0..packets_per_frame {
+                let Some(n) = q.packet(&mut buf) else { break };
+                q.sent(n);
+            }
+        }
+        (q.dropped_frames(), deepest)
+    }
+
+    #[test]
+    fn four_packets_a_frame_carry_state_and_telemetry_every_tick() {
+        // 207 bytes a tick need 3.2 packets: 4 a frame keep up, the queue
+        // never holds more than two ticks' worth.
+        let (dropped, deepest) = stream_1khz(4);
+        assert_eq!(dropped, 0);
+        assert!(deepest <= 2 * 207, "queue depth {deepest}");
+        // Full speed allows up to 19 bulk packets a frame (USB 2.0 §5.8.4).
+        assert_eq!(stream_1khz(19), (0, 207));
+        // 3 packets (192 bytes) a frame fall behind: the queue fills and
+        // whole frames are dropped.
+        assert!(stream_1khz(3).0 > 0);
+    }
+
     #[test]
     fn a_stream_through_the_wrapping_ring_arrives_intact() {
         const N: usize = 300;
