@@ -14,8 +14,9 @@
 //! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; `Heartbeat` and `EmergencyStop` are flagged for the tick at once; messages → `commands` |
 //! | `tx_dma`    | hardware: DMA1 stream 6 complete | 5  | next chunk of the TX queue to the DMA                    |
 //! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board fault conditions, the local Home button, `Device::poll_tick`, output gate, telemetry hand-off, overrun flag, watchdog feed |
+//! | `usb_fs`    | hardware: OTG_FS               | 3    | USB CDC-ACM: `usb-device` poll, received packets into the USB frame decoder (same path as the UART's), the next 64-byte packet out |
 //! | TIM5 (HAL)  | monotonic interrupt            | 2    | keeps the 64-bit µs clock (`Mono`, TIM5 at 1 MHz)          |
-//! | `telemetry` | software (async)               | 2    | frames `DeviceMsg`s (postcard + CRC + COBS) into the TX queue |
+//! | `telemetry` | software (async)               | 2    | frames `DeviceMsg`s (postcard + CRC + COBS) into the host port's transmit queue (UART or USB) |
 //! | `commands`  | software (async)               | 1    | `HelloReply`; plan / prepare / commit of each command, acknowledged by sequence number |
 //! | `status`    | software (async)               | 1    | blinks the green LED, logs a status line each second       |
 //!
@@ -25,6 +26,12 @@
 //! critical sections, so neither the tick nor the `device` lock can delay
 //! it. An emergency stop reaches the controller at the next tick (≤ 1 ms)
 //! even while `commands` is busy preparing a control law.
+//!
+//! **Two links, one host port.** USART2 and USB CDC-ACM each decode their
+//! own frames into the same command path; replies and telemetry go to the
+//! port the last `Hello` arrived on (`delta_board_logic::port`), telemetry
+//! every tick on USB and every 20th on the UART. The USB interrupt runs
+//! below the tick and never takes the `device` lock (`usb.rs`).
 //!
 //! **Commands hold the tick's lock only for copies.** `commands` takes the
 //! `device` lock (which raises it to the tick's priority) twice per
