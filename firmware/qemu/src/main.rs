@@ -149,7 +149,6 @@ impl Silence {
         self.last = now;
         self.counts / u64::from(SYSTICK_PER_US)
     }
-
 }
 
 /// Min/max/sum of the SysTick counts of a set of ticks, and the first
