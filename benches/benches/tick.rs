@@ -31,28 +31,12 @@ use delta_core::motor::MotorParams;
 use delta_core::nalgebra::Vector3;
 use delta_core::Real;
 use delta_proto::{Command, SensorFrame, StateId};
-use delta_sim::{PlantSim, ScriptedPush, SimConfig, Truth, User};
+use delta_sim::{FromActivation, PlantSim, ScriptedPush, SimConfig};
 
 mod common;
 
 /// Active ticks recorded per strategy.
 const TICKS: usize = 1000;
-
-/// The scenario's push from the activation time on.
-struct FromActivation {
-    push: ScriptedPush,
-    t0_s: f64,
-}
-
-impl User for FromActivation {
-    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
-        if t_s < self.t0_s {
-            Vector3::zeros()
-        } else {
-            self.push.force_n(t_s - self.t0_s, truth)
-        }
-    }
-}
 
 /// One recorded estimate (f32, as the App computed it).
 #[derive(Clone, Copy)]
@@ -82,10 +66,7 @@ fn record(strategy: Strategy) -> Recording {
     let z = Vector3::zeros();
     let mut sim = PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).expect("simulator");
     let mut app = App::new(pil_config()).expect("config");
-    let mut user = FromActivation {
-        push: ScriptedPush::section_7_1(),
-        t0_s: f64::INFINITY,
-    };
+    let mut user = FromActivation::new(ScriptedPush::section_7_1());
     let mut start: Option<(App, u64)> = None;
     let (mut frames, mut estimates) = (Vec::new(), Vec::new());
     // Nothing moves until the host asks: home.

@@ -22,9 +22,8 @@ use std::time::Instant;
 use delta_controller::Config as DeviceConfig;
 use delta_core::control::Strategy;
 use delta_core::nalgebra::Vector3;
-use delta_core::plant::join;
 use delta_proto::{Actuation, Command, ParamId, Refusal, StateId, Telemetry};
-use delta_sim::{CircleWithStrokes, PlantSim, ScriptedPush, SimConfig, Truth, User};
+use delta_sim::{CircleWithStrokes, FromActivation, PlantSim, ScriptedPush, SimConfig, Truth, User};
 
 use crate::error::{HostError, Result};
 use crate::faults::{FaultSpec, Injection, MAX_RECOVERIES, STALL_WATCHDOG_MS};
@@ -120,29 +119,7 @@ pub fn sim_config(params: &Params, rate_hz: f64, seed: u64) -> SimConfig {
 /// The plant at power-up: at rest with every arm on its upper stop.
 pub fn power_up_sim(cfg: SimConfig) -> Result<PlantSim> {
     let stop = cfg.spec.upper_stop_rad;
-    let theta = Vector3::new(stop, stop, stop);
-    let x = delta_core::kinematics::forward_kinematics(&cfg.model.geometry, &theta)?;
-    let z = Vector3::zeros();
-    Ok(PlantSim::new(cfg, join([&theta, &z, &x, &z]))?)
-}
-
-/// The scenario's user, acting from the activation time `t0_s` on, except
-/// while `let_go` (the device re-homes after a fault: the host asks the
-/// user to let go of the handle).
-struct FromActivation<U> {
-    inner: U,
-    t0_s: f64,
-    let_go: bool,
-}
-
-impl<U: User + ?Sized> User for FromActivation<Box<U>> {
-    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
-        if t_s < self.t0_s || self.let_go {
-            Vector3::zeros()
-        } else {
-            self.inner.force_n(t_s - self.t0_s, truth)
-        }
-    }
+    Ok(PlantSim::at_angles(cfg, &Vector3::repeat(stop))?)
 }
 
 /// Whether a strategy imposes a position reference (so that the tracking
@@ -317,11 +294,7 @@ pub fn simulate(
     }
     let faults_end_s = spec.faults.end_s(period_s);
     let mut sim = power_up_sim(sim_cfg)?;
-    let mut user = FromActivation {
-        inner: spec.scenario.user()?,
-        t0_s: f64::INFINITY,
-        let_go: false,
-    };
+    let mut user = FromActivation::new(spec.scenario.user()?);
     let max_homing_ticks = (20.0 * spec.rate_hz) as u64;
     let total_ticks = (spec.duration_s * spec.rate_hz).round() as u64;
     let retry_ticks = (0.05 * spec.rate_hz).round().max(1.0) as u64;

@@ -15,9 +15,8 @@
 
 use delta_controller::session::pil_config;
 use delta_controller::App;
-use delta_core::nalgebra::Vector3;
 use delta_proto::{Actuation, Command, StateId, Strategy};
-use delta_sim::{PlantSim, ScriptedPush, SimConfig, Truth, User, DEFAULT_MAX_STEP_S};
+use delta_sim::{FromActivation, PlantSim, ScriptedPush, SimConfig, Truth, DEFAULT_MAX_STEP_S};
 use host_sim::link::InProcess;
 use host_sim::params::Params;
 use host_sim::run::{device_config, sim_config, simulate, thread_cpu_time_s, RunSpec, Scenario};
@@ -25,32 +24,12 @@ use host_sim::run::{device_config, sim_config, simulate, thread_cpu_time_s, RunS
 /// Reference step, s.
 const FINE_STEP_S: f64 = 2.5e-6;
 
-/// The scenario's push from the activation time on.
-struct FromActivation {
-    push: ScriptedPush,
-    t0_s: f64,
-}
-
-impl User for FromActivation {
-    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
-        if t_s < self.t0_s {
-            Vector3::zeros()
-        } else {
-            self.push.force_n(t_s - self.t0_s, truth)
-        }
-    }
-}
-
 fn power_up(max_step_s: f64) -> PlantSim {
     let cfg = SimConfig {
         max_step_s,
         ..SimConfig::default()
     };
-    let stop = cfg.spec.upper_stop_rad;
-    let theta = Vector3::new(stop, stop, stop);
-    let x = delta_core::kinematics::forward_kinematics(&cfg.model.geometry, &theta).unwrap();
-    let z = Vector3::zeros();
-    PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).unwrap()
+    host_sim::run::power_up_sim(cfg).unwrap()
 }
 
 /// The drive of a closed-loop impedance run at the default step and the
@@ -58,10 +37,7 @@ fn power_up(max_step_s: f64) -> PlantSim {
 fn closed_loop_drive() -> (Vec<Actuation>, f64) {
     let mut app = App::new(pil_config()).unwrap();
     let mut sim = power_up(DEFAULT_MAX_STEP_S);
-    let mut user = FromActivation {
-        push: ScriptedPush::section_7_1(),
-        t0_s: f64::INFINITY,
-    };
+    let mut user = FromActivation::new(ScriptedPush::section_7_1());
     let mut drive = Vec::new();
     let mut enabled = None;
     // Nothing moves until the host asks: home.
@@ -89,8 +65,8 @@ fn closed_loop_drive() -> (Vec<Actuation>, f64) {
 fn replay(drive: &[Actuation], t0_s: f64, max_step_s: f64) -> (Vec<Truth>, f64) {
     let mut sim = power_up(max_step_s);
     let mut user = FromActivation {
-        push: ScriptedPush::section_7_1(),
         t0_s,
+        ..FromActivation::new(ScriptedPush::section_7_1())
     };
     let cpu = thread_cpu_time_s();
     let truth = drive

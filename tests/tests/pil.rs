@@ -9,6 +9,7 @@
 //! retransmission and one repeat, keeping every relation).
 
 use std::net::TcpStream;
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -219,18 +220,19 @@ fn injected_link_faults_are_recovered_and_counted() {
     assert!(report.contains("QEMU exited: exit status: 0"), "{report}");
 }
 
-/// `host-sim run --link qemu` writes the same samples.csv and summary.json as
-/// the in-process run of the walls scenario with the impedance strategy.
-#[test]
-fn walls_run_through_qemu_matches_in_process() {
-    let base = std::env::temp_dir().join(format!("delta-tests-pil-{}", std::process::id()));
+/// The impedance walls run of `duration_s` at `rate_hz` through QEMU and
+/// in-process, under a fresh temporary directory `base`: (base, QEMU run
+/// directory, in-process run directory), their `samples.csv` checked
+/// byte-identical.
+fn walls_on_both_links(tag: &str, duration_s: f64, rate_hz: f64) -> (PathBuf, PathBuf, PathBuf) {
+    let base = std::env::temp_dir().join(format!("delta-tests-{tag}-{}", std::process::id()));
     let run = |link: LinkSpec| {
         let out = base.join(link.to_string());
         let spec = RunSpec {
             strategy: Strategy::Impedance,
             scenario: Scenario::Walls,
-            duration_s: 1.5,
-            rate_hz: 1000.0,
+            duration_s,
+            rate_hz,
             seed: 1,
             out: out.clone(),
             progress: false,
@@ -242,7 +244,19 @@ fn walls_run_through_qemu_matches_in_process() {
     let (q, i) = (run(LinkSpec::Qemu), run(LinkSpec::InProcess));
     let csv_q = std::fs::read(q.join("samples.csv")).unwrap();
     let csv_i = std::fs::read(i.join("samples.csv")).unwrap();
-    assert!(csv_q == csv_i, "samples.csv differs between QEMU and in-process");
+    assert_eq!(csv_q.len(), csv_i.len(), "samples.csv lengths at {rate_hz} Hz");
+    assert!(
+        csv_q == csv_i,
+        "samples.csv differs between QEMU and in-process at {rate_hz} Hz"
+    );
+    (base, q, i)
+}
+
+/// `host-sim run --link qemu` writes the same samples.csv and summary.json as
+/// the in-process run of the walls scenario with the impedance strategy.
+#[test]
+fn walls_run_through_qemu_matches_in_process() {
+    let (base, q, i) = walls_on_both_links("pil", 1.5, 1000.0);
     let strip = |p: &std::path::Path| {
         let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         let m = v.as_object_mut().unwrap();
@@ -327,30 +341,7 @@ fn the_firmware_brakes_when_the_host_falls_silent() {
 /// in-process one at 8 kHz.
 #[test]
 fn eight_khz_run_through_qemu_matches_in_process() {
-    let base = std::env::temp_dir().join(format!("delta-tests-pil8k-{}", std::process::id()));
-    let run = |link: LinkSpec| {
-        let out = base.join(link.to_string());
-        let spec = RunSpec {
-            strategy: Strategy::Impedance,
-            scenario: Scenario::Walls,
-            duration_s: 0.2,
-            rate_hz: 8000.0,
-            seed: 1,
-            out: out.clone(),
-            progress: false,
-            faults: Default::default(),
-        };
-        run_one(&spec, &Params::default(), &link).unwrap_or_else(|e| panic!("{link}: {e}"));
-        out
-    };
-    let (q, i) = (run(LinkSpec::Qemu), run(LinkSpec::InProcess));
-    let csv_q = std::fs::read(q.join("samples.csv")).unwrap();
-    let csv_i = std::fs::read(i.join("samples.csv")).unwrap();
-    assert_eq!(csv_q.len(), csv_i.len());
-    assert!(
-        csv_q == csv_i,
-        "samples.csv differs between QEMU and in-process at 8 kHz"
-    );
+    let (base, q, _) = walls_on_both_links("pil8k", 0.2, 8000.0);
     let report = std::fs::read_to_string(q.join("firmware_report.txt")).unwrap();
     assert!(report.contains("rate_hz=8000"), "{report}");
     // 0.2 s at 8 kHz: 1601 recorded ticks, all Active.

@@ -22,25 +22,6 @@ use host_sim::HostError;
 use crate::error::ApiError;
 use crate::spec::SimUser;
 
-/// The state of a device at power-up, before its first tick.
-pub fn boot_state() -> HapticState {
-    HapticState {
-        seq: 0,
-        time_us: 0,
-        x_m: [0.0; 3],
-        x_dot_m_per_s: [0.0; 3],
-        force_n: [0.0; 3],
-        applied_force_n: [0.0; 3],
-        state: StateId::Boot,
-        fault_flags: 0,
-        command_seq: 0,
-        command_age_us: u32::MAX,
-        stale_count: 0,
-        scene_generation: 0,
-        flags: 0,
-    }
-}
-
 /// What one tick gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickOut {
@@ -329,7 +310,7 @@ impl<W: Wire> LockstepBackend<W> {
             tick: 0,
             info,
             previous: None,
-            last_seen: boot_state(),
+            last_seen: HapticState::BOOT,
         })
     }
 

@@ -590,24 +590,9 @@ impl Drop for Device {
 
 /// A sample of a device that has not ticked (never returned once open).
 fn empty_sample() -> Sample {
-    let state = crate::backend::boot_state();
     Sample {
-        state,
-        telemetry: Telemetry {
-            seq: 0,
-            time_us: 0,
-            theta_rad: [0.0; 3],
-            x_m: [0.0; 3],
-            force_n: [0.0; 3],
-            voltage_v: [0.0; 3],
-            reference_x_m: [0.0; 3],
-            reference_force_n: [0.0; 3],
-            state: StateId::Boot,
-            fault_flags: 0,
-            overruns: 0,
-            faults_total: 0,
-            passivity_dissipated_j: 0.0,
-        },
+        state: HapticState::BOOT,
+        telemetry: Telemetry::BOOT,
         received: Instant::now(),
         ticks: 0,
     }

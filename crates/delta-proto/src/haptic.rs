@@ -65,6 +65,26 @@ pub struct HapticState {
     pub flags: u8,
 }
 
+impl HapticState {
+    /// The state of a device at power-up, before its first tick (no
+    /// command yet: its age is `u32::MAX`).
+    pub const BOOT: Self = Self {
+        seq: 0,
+        time_us: 0,
+        x_m: [0.0; 3],
+        x_dot_m_per_s: [0.0; 3],
+        force_n: [0.0; 3],
+        applied_force_n: [0.0; 3],
+        state: StateId::Boot,
+        fault_flags: 0,
+        command_seq: 0,
+        command_age_us: u32::MAX,
+        stale_count: 0,
+        scene_generation: 0,
+        flags: 0,
+    };
+}
+
 /// Length of [`Specs::model_name`], bytes.
 pub const MODEL_NAME_LEN: usize = 24;
 

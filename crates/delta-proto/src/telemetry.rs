@@ -38,3 +38,22 @@ pub struct Telemetry {
     /// since the law was enabled, J (0 without passivity control).
     pub passivity_dissipated_j: f32,
 }
+
+impl Telemetry {
+    /// The telemetry of a device at power-up, before its first tick.
+    pub const BOOT: Self = Self {
+        seq: 0,
+        time_us: 0,
+        theta_rad: [0.0; 3],
+        x_m: [0.0; 3],
+        force_n: [0.0; 3],
+        voltage_v: [0.0; 3],
+        reference_x_m: [0.0; 3],
+        reference_force_n: [0.0; 3],
+        state: StateId::Boot,
+        fault_flags: 0,
+        overruns: 0,
+        faults_total: 0,
+        passivity_dissipated_j: 0.0,
+    };
+}

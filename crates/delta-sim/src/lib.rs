@@ -28,8 +28,8 @@ use delta_core::dynamics::DynamicsError;
 
 pub use plant_sim::{NoiseSource, PlantFaults, PlantSim, SimConfig, StopContact, Truth, DEFAULT_MAX_STEP_S};
 pub use users::{
-    CircleWithStrokes, HandModel, HandParams, NoUser, ScriptedPush, SetPointPath, User, Waypoints,
-    SECTION_7_1_START_M,
+    CircleWithStrokes, FromActivation, HandModel, HandParams, NoUser, ScriptedPush, SetPointPath, User,
+    Waypoints, SECTION_7_1_START_M,
 };
 
 /// Why the simulator refused a configuration or could not advance.

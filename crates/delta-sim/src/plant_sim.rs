@@ -484,6 +484,21 @@ impl PlantSim {
         Ok((Self::new(config, state)?, hold_v))
     }
 
+    /// A simulator at rest with the joint angles `theta_rad` (the platform
+    /// where forward kinematics puts it, the sensor unloaded), e.g. the
+    /// power-up posture on the upper stops.
+    pub fn at_angles(config: SimConfig, theta_rad: &Vector3<f64>) -> Result<Self, SimError> {
+        let x =
+            delta_core::kinematics::forward_kinematics(&config.model.geometry, theta_rad).map_err(|e| {
+                SimError::Model {
+                    t_s: 0.0,
+                    source: e.into(),
+                }
+            })?;
+        let z = Vector3::zeros();
+        Self::new(config, join([theta_rad, &z, &x, &z]))
+    }
+
     /// Injects (or, with [`PlantFaults::default`], clears) electrical
     /// faults from the next period on.
     ///

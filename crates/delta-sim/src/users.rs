@@ -31,6 +31,47 @@ impl User for NoUser {
     }
 }
 
+/// A user who starts at the strategy's activation: no force before `t0_s`
+/// (homing, Idle) or while `let_go` (the hand off the handle, e.g. while the
+/// device re-homes), then `inner` with its clock starting at `t0_s`, so a
+/// scripted push keeps its published timing whatever the homing took.
+#[derive(Debug, Clone)]
+pub struct FromActivation<U> {
+    /// The user from activation on.
+    pub inner: U,
+    /// Activation time on the plant's clock, s (∞ until known).
+    pub t0_s: f64,
+    /// The hand is off the handle.
+    pub let_go: bool,
+}
+
+impl<U> FromActivation<U> {
+    /// `inner`, not yet activated.
+    pub fn new(inner: U) -> Self {
+        Self {
+            inner,
+            t0_s: f64::INFINITY,
+            let_go: false,
+        }
+    }
+}
+
+impl<U: User + ?Sized> User for Box<U> {
+    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
+        (**self).force_n(t_s, truth)
+    }
+}
+
+impl<U: User> User for FromActivation<U> {
+    fn force_n(&mut self, t_s: f64, truth: &Truth) -> Vector3<f64> {
+        if t_s < self.t0_s || self.let_go {
+            Vector3::zeros()
+        } else {
+            self.inner.force_n(t_s - self.t0_s, truth)
+        }
+    }
+}
+
 /// Initial platform position of the simulations of section 7.1, m
 /// ("X = 0 m, Y = 0 m, Z = 0.091 m", at rest).
 pub const SECTION_7_1_START_M: [f64; 3] = [0.0, 0.0, 0.091];

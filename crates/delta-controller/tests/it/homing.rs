@@ -45,11 +45,7 @@ fn homing_on_the_simulated_plant_ends_idle_at_home() {
 fn homing_from_an_arm_on_its_lower_stop_ends_at_home() {
     use delta_core::nalgebra::Vector3;
     use delta_sim::{PlantSim, SimConfig};
-    let cfg = SimConfig::default();
-    let theta = Vector3::new(0.0, 1.0, 1.45);
-    let x = delta_core::kinematics::forward_kinematics(&cfg.model.geometry, &theta).unwrap();
-    let z = Vector3::zeros();
-    let mut plant = PlantSim::new(cfg, delta_core::plant::join([&theta, &z, &x, &z])).unwrap();
+    let mut plant = PlantSim::at_angles(SimConfig::default(), &Vector3::new(0.0, 1.0, 1.45)).unwrap();
     let mut app = App::new(lockstep_config()).unwrap();
     let (out, _) = run(&mut app, &mut plant, 5_000, 12_000, |app, out, _| {
         out.telemetry.state == StateId::Idle || matches!(app.state(), State::Fault(_))
