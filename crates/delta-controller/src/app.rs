@@ -47,6 +47,7 @@ use crate::estimator::{Estimate, Estimator};
 use crate::force_command::{render_force, Commanded, ForceInput};
 use crate::limits::Monitor;
 use crate::local_model::LocalModel;
+use crate::residual::ForceResidual;
 
 /// A tick more than this many periods after the last one follows a gap.
 const GAP_PERIODS: u64 = 4;
@@ -135,6 +136,18 @@ pub enum FaultKind {
         /// Motor index, 0-2.
         motor: u8,
     },
+    /// The force sensor disagrees with the model's estimate of the handle
+    /// force (momentum observer, [`crate::residual`]) by more than
+    /// [`Limits::force_model_mismatch_n`](crate::Limits::force_model_mismatch_n)
+    /// for [`Limits::force_model_persistence_ms`](crate::Limits::force_model_persistence_ms):
+    /// a sensor offset or gain error, or motors not delivering the modelled
+    /// torque (an open winding, a sagging supply).
+    ForceModelMismatch {
+        /// Axis 0-2 (X, Y, Z).
+        axis: u8,
+        /// The filtered reading minus the model's estimate, N.
+        mismatch_n: f32,
+    },
     /// The force sensor delivers no new readings (detected by the board:
     /// e.g. its ADC overran or its DMA stream stalled), so the last reading
     /// would be reused.
@@ -159,7 +172,7 @@ impl FaultKind {
             Self::Control(_) => FaultCode::Control,
             Self::HomingTimeout => FaultCode::HomingTimeout,
             Self::Actuator { .. } => FaultCode::Actuator,
-            Self::ForceSensorStale => FaultCode::ForceSensor,
+            Self::ForceModelMismatch { .. } | Self::ForceSensorStale => FaultCode::ForceSensor,
         }
     }
 
@@ -167,7 +180,9 @@ impl FaultKind {
     pub fn detail(self) -> u16 {
         match self {
             Self::SpeedLimit { joint } | Self::EncoderJump { joint, .. } => u16::from(joint),
-            Self::ForceRange { axis, .. } | Self::ForceRate { axis, .. } => u16::from(axis),
+            Self::ForceRange { axis, .. }
+            | Self::ForceRate { axis, .. }
+            | Self::ForceModelMismatch { axis, .. } => u16::from(axis),
             Self::Actuator { motor } | Self::Thermal { motor, .. } => u16::from(motor),
             _ => 0,
         }
@@ -200,6 +215,12 @@ impl fmt::Display for FaultKind {
                 write!(
                     f,
                     "fault: force sensor axis {axis} changes at {rate_n_per_s} N/s, implausibly fast"
+                )
+            }
+            Self::ForceModelMismatch { axis, mismatch_n } => {
+                write!(
+                    f,
+                    "fault: force sensor axis {axis} disagrees with the model by {mismatch_n} N"
                 )
             }
             Self::Thermal { motor, rise_k } => {
@@ -590,6 +611,7 @@ pub struct App {
     config: Config,
     estimator: Estimator,
     monitor: Monitor,
+    residual: ForceResidual,
     mode: Mode,
     homed: bool,
     home_requested: bool,
@@ -646,6 +668,11 @@ impl App {
         Ok(Self {
             estimator,
             monitor: Monitor::new(&config.limits, config.period_s()),
+            residual: ForceResidual::new(
+                &config.limits,
+                config.period_s(),
+                config.derivative_cutoff_rad_per_s,
+            ),
             mode: Mode::Boot,
             homed: false,
             home_requested: config.homing.home_on_boot,
@@ -940,6 +967,7 @@ impl App {
             // start afresh instead of seeing a jump.
             self.estimator.restart();
             self.monitor.reset_sensors();
+            self.residual.reset();
         }
         let timed_late = match self.config.overrun_detection {
             OverrunDetection::Timestamps => {
@@ -982,8 +1010,27 @@ impl App {
         } else {
             Ok(())
         };
+        // The model check, while Active only: there the motors follow the
+        // model (in Idle and Fault they are off or braked, the arms may rest
+        // on their stops; homing drives them into the stops).
+        let model = match (&self.mode, est.kinematics, sensors) {
+            (Mode::Active { .. }, Ok(()), Ok(())) => self.residual.check(
+                &m.configuration,
+                &m.theta_dot_rad_per_s,
+                &self.applied_v,
+                &m.force_n,
+                &self.config.model,
+                &self.config.spec,
+                &limits,
+                period_s,
+            ),
+            _ => {
+                self.residual.reset();
+                Ok(())
+            }
+        };
         let checks = board.and(sensors).and(thermal).and(overrun);
-        self.cause = checks.and(motion).err();
+        self.cause = checks.and(motion).and(model).err();
         let step = checks.and_then(|()| match self.mode {
             Mode::Boot => {
                 self.boot(now_us, frame);
@@ -994,7 +1041,9 @@ impl App {
                 HomingPhase::Move => motion.and_then(|()| self.homing_move(h, now_us, &est)),
             },
             Mode::Idle => motion.map(|()| Step::zero(&m)),
-            Mode::Active { .. } => motion.and_then(|()| self.active(now_us, &est, &commanded)),
+            Mode::Active { .. } => motion
+                .and(model)
+                .and_then(|()| self.active(now_us, &est, &commanded)),
             Mode::Fault(_) => Ok(Step::zero(&m)),
         });
         let step = match step {
@@ -1050,6 +1099,13 @@ impl App {
         self.seq = self.seq.wrapping_add(1);
         clock.stage_done(Stage::Output);
         Outputs { actuation, telemetry }
+    }
+
+    /// The last tick's force residual, the filtered force reading minus the
+    /// model's estimate of the handle force, N ([`crate::residual`]; `None`
+    /// while the check does not run: not Active, or off).
+    pub fn force_residual_n(&self) -> Option<Vector3<f32>> {
+        self.residual.residual_n()
     }
 
     /// Estimated winding temperature rise of each motor, K (I²t model).

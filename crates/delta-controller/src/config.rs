@@ -245,6 +245,13 @@ impl Config {
         self.model.validate().map_err(ConfigError::Model)?;
         self.control.validate().map_err(ConfigError::Control)?;
         self.limits.validate(self.spec.motor.supply_v)?;
+        // The observer's step a = K_o dt must stay well below 1.
+        validate::in_range(
+            "limits.force_model_bandwidth_rad_per_s",
+            self.limits.force_model_bandwidth_rad_per_s,
+            f32::MIN_POSITIVE,
+            0.5 * self.tick_rate_hz,
+        )?;
         self.force_command.validate()?;
         let h = &self.homing;
         validate::in_range(

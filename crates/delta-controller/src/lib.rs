@@ -13,6 +13,8 @@
 //!   protocol's types ([`delta_proto::SensorFrame`],
 //!   [`delta_proto::Actuation`], [`delta_proto::Telemetry`],
 //!   [`delta_proto::Command`]).
+//! * [`limits`]: the safety limits checked every tick; [`residual`]: the
+//!   force sensor checked against the model (momentum observer).
 //! * [`Device`]: [`App`] wired to hardware through [`hal`] (firmware).
 //! * [`session`]: the device side of a protocol session (QEMU firmware,
 //!   host tests).
@@ -35,6 +37,7 @@ pub mod force_command;
 pub mod hal;
 pub mod limits;
 pub mod local_model;
+pub mod residual;
 pub mod session;
 pub mod specs;
 pub mod stages;
@@ -46,3 +49,4 @@ pub use estimator::{counts_to_rad, Estimate, Estimator};
 pub use force_command::{ForceCommandConfig, ForceInput};
 pub use limits::{Limits, Monitor, ThermalModel};
 pub use local_model::LocalModel;
+pub use residual::ForceResidual;

@@ -82,6 +82,19 @@ pub struct Limits {
     /// plus three counts of quantisation (44 counts at 1 kHz, 3.6 at 8 kHz)
     /// is an encoder fault.
     pub max_joint_acceleration_rad_per_s2: f32,
+    /// Check the force sensor against the model while Active
+    /// ([`crate::residual`], [`FaultKind::ForceModelMismatch`]; true).
+    pub force_model_check: bool,
+    /// The force sensor may disagree with the model's estimate of the
+    /// handle force by this much on an axis, N (1.5; see
+    /// [`crate::residual`] for the reasoning and the measurements).
+    pub force_model_mismatch_n: f32,
+    /// ... for this long before it is a fault, ms (20).
+    pub force_model_persistence_ms: u32,
+    /// K_o: the bandwidth of the momentum observer and of the sensor's
+    /// matching filter, rad/s (50, a time constant of 20 ms; at most half
+    /// the tick rate).
+    pub force_model_bandwidth_rad_per_s: f32,
     /// Winding temperature model.
     pub thermal: ThermalModel,
     /// This many overrun ticks in a row are a fault (3).
@@ -100,6 +113,10 @@ impl Default for Limits {
             max_force_n: 40.0,
             max_force_rate_n_per_s: 50_000.0,
             max_joint_acceleration_rad_per_s2: 20_000.0,
+            force_model_check: true,
+            force_model_mismatch_n: 1.5,
+            force_model_persistence_ms: 20,
+            force_model_bandwidth_rad_per_s: 50.0,
             thermal: ThermalModel::default(),
             max_consecutive_overruns: 3,
         }
@@ -128,6 +145,11 @@ impl Limits {
             (
                 "limits.max_joint_acceleration_rad_per_s2",
                 self.max_joint_acceleration_rad_per_s2,
+            ),
+            ("limits.force_model_mismatch_n", self.force_model_mismatch_n),
+            (
+                "limits.force_model_bandwidth_rad_per_s",
+                self.force_model_bandwidth_rad_per_s,
             ),
             (
                 "limits.thermal.resistance_k_per_w",

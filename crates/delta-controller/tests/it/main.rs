@@ -8,4 +8,5 @@ mod application;
 mod common;
 mod hal;
 mod homing;
+mod residual;
 mod robustness;

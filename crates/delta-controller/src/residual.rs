@@ -1,0 +1,264 @@
+//! Redundancy of the force sensor with the model: a generalised-momentum
+//! observer (De Luca & Mattone 2003) estimates the external joint torque
+//! from what the device knows without the force sensor — the encoders, the
+//! voltages it applied and the dynamic model — and the tick compares it,
+//! mapped to the handle (J⁻ᵀ), with the force sensor filtered the same way.
+//! A reading that disagrees with the model by more than
+//! [`Limits::force_model_mismatch_n`] on one axis for
+//! [`Limits::force_model_persistence_ms`] is
+//! [`FaultKind::ForceModelMismatch`] (wire code `ForceSensor`): an offset or
+//! a drifting gain of the force sensor, or a motor that does not deliver
+//! the torque the model expects (an open winding, a sagging supply).
+//!
+//! The observer, with p = M(θ) θ̇ the generalised momentum and the motors'
+//! link torque τ_m = α U − β θ̇ + Γ_friction(θ̇) ((6.1.14), the voltage U the
+//! device applied over the last tick):
+//!
+//! ```text
+//! r = K_o ( p − p(0) − ∫ (τ_m − G + Ṁ θ̇ − c + r) dt ),   c = C(θ, θ̇) θ̇
+//! ```
+//!
+//! Since ṗ = Ṁ θ̇ + M θ̈ = τ_m + Jᵀ F − G + Ṁ θ̇ − c (4.3.1), ṙ = K_o (Jᵀ F − r):
+//! r is the external joint torque Jᵀ F through a first-order low pass of
+//! bandwidth K_o, without any acceleration. Discretised (forward Euler, Ṁ θ̇
+//! dt as (M_k − M_{k−1}) θ̇_k) it is exactly r_k = (1 − a) r_{k−1} + a Jᵀ F
+//! with a = K_o dt, so the sensor goes through the same filter
+//! f_k = (1 − a) f_{k−1} + a F_k; both start at zero when the check starts
+//! and so agree from the first tick on. The residual is
+//! f − J⁻ᵀ r, N, with J⁻ᵀ = Uᵀ diag(1/d), d_i = u_i · J e_i (the
+//! configuration's J = U⁻¹ diag(d)): no solve.
+//!
+//! M, c and G come from [`DeltaModel::equation_terms_at`] on the tick's
+//! [`Configuration`] (computed once by the estimator; nothing is
+//! recomputed). Control tick, fixed size, no allocation.
+
+use delta_core::configuration::Configuration;
+use delta_core::dynamics::DeltaModel;
+use delta_core::nalgebra::{Matrix3, Vector3};
+use delta_proto::DeviceSpec;
+
+use crate::app::FaultKind;
+use crate::limits::Limits;
+
+/// |d_i| below this (m per rad: the platform barely moves along the rod
+/// when joint i turns, an arm stretched along its rod) makes J⁻ᵀ
+/// ill-conditioned: the residual is not evaluated there.
+const MIN_LEVER_M: f32 = 1.0e-3;
+
+/// Within this of a joint stop, rad, the check pauses (restarts from zero
+/// afterwards): a stop's torque is an external torque the force sensor does
+/// not see (0.05 rad, about 3°; the stops act from their angle on).
+const STOP_MARGIN_RAD: f32 = 0.05;
+
+/// The observer and the sensor filter, started when the check starts
+/// ([`ForceResidual::reset`] stops it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Running {
+    /// p(0) + ∫ (…) dt, N·m·s.
+    integral_nm_s: Vector3<f32>,
+    /// r: the observed external joint torque, N·m.
+    r_nm: Vector3<f32>,
+    /// The force sensor through the observer's filter, N.
+    sensor_n: Vector3<f32>,
+    /// M of the last tick, kg·m².
+    previous_mass: Matrix3<f32>,
+    /// The integrand τ_m − G − c of the last tick, N·m, and its lagged
+    /// value (the velocity estimate's lag, see [`Lag`]).
+    previous_torque_nm: Vector3<f32>,
+    lagged_torque_nm: Vector3<f32>,
+    /// The force reading of the last tick and its lagged value, N.
+    previous_force_n: Vector3<f32>,
+    lagged_force_n: Vector3<f32>,
+    /// Consecutive ticks over the threshold.
+    over_ticks: u32,
+}
+
+/// The lag of the velocity estimate, ω_c/(s + ω_c) (the estimator's
+/// θ̇ is the Tustin filtered differentiator s ω_c/(s + ω_c) of θ, so the
+/// momentum p the observer differentiates is lagged by this): the same
+/// Tustin low pass, y_k = c y_{k−1} + d (x_k + x_{k−1}), on the torques the
+/// observer integrates and on the force reading keeps them in phase with p.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lag {
+    c: f32,
+    d: f32,
+}
+
+impl Lag {
+    fn new(cutoff_rad_per_s: f32, period_s: f32) -> Self {
+        let wt = cutoff_rad_per_s * period_s;
+        Self {
+            c: (2.0 - wt) / (2.0 + wt),
+            d: wt / (2.0 + wt),
+        }
+    }
+
+    fn step(&self, y: &Vector3<f32>, x: &Vector3<f32>, x_previous: &Vector3<f32>) -> Vector3<f32> {
+        y * self.c + (x + x_previous) * self.d
+    }
+}
+
+/// The model-based check of the force sensor (see the module
+/// documentation). Fixed size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceResidual {
+    /// a = K_o dt.
+    gain: f32,
+    lag: Lag,
+    /// The persistence in ticks (at least 1).
+    persistence_ticks: u32,
+    running: Option<Running>,
+    residual_n: Option<Vector3<f32>>,
+}
+
+impl ForceResidual {
+    /// A check for ticks of `period_s` seconds with the bandwidth and the
+    /// persistence of `limits` (validated: K_o dt < 1), for a velocity
+    /// estimate of cut-off `derivative_cutoff_rad_per_s`. Offline.
+    pub fn new(limits: &Limits, period_s: f32, derivative_cutoff_rad_per_s: f32) -> Self {
+        // Rounded to whole ticks (20 ms: 20 ticks at 1 kHz, 160 at 8 kHz).
+        let ticks = limits.force_model_persistence_ms as f32 * 1.0e-3 / period_s + 0.5;
+        Self {
+            gain: limits.force_model_bandwidth_rad_per_s * period_s,
+            lag: Lag::new(derivative_cutoff_rad_per_s, period_s),
+            persistence_ticks: (ticks as u32).max(1),
+            running: None,
+            residual_n: None,
+        }
+    }
+
+    /// Stops the check (it starts again from zero at the next
+    /// [`ForceResidual::check`]): when it is not meaningful (not Active),
+    /// and after a gap in the ticks.
+    pub fn reset(&mut self) {
+        self.running = None;
+        self.residual_n = None;
+    }
+
+    /// The last tick's residual f − J⁻ᵀ r, N (`None` while the check is
+    /// stopped or was not evaluated).
+    pub fn residual_n(&self) -> Option<Vector3<f32>> {
+        self.residual_n
+    }
+
+    /// One tick: advances the observer with the configuration, θ̇, rad/s,
+    /// the voltages `applied_v`, V, applied since the last tick and the
+    /// force reading `force_n`, N; a fault when an axis's residual has
+    /// exceeded [`Limits::force_model_mismatch_n`] for the persistence.
+    /// Off ([`Limits::force_model_check`] false) it does nothing; near a
+    /// joint stop of `spec` (where the stop's torque is outside the model)
+    /// it pauses, and starts from zero when the arm leaves it. Control
+    /// tick.
+    #[allow(clippy::too_many_arguments)]
+    pub fn check(
+        &mut self,
+        cfg: &Configuration<f32>,
+        theta_dot_rad_per_s: &Vector3<f32>,
+        applied_v: &Vector3<f32>,
+        force_n: &Vector3<f32>,
+        model: &DeltaModel<f32>,
+        spec: &DeviceSpec<f32>,
+        limits: &Limits,
+        period_s: f32,
+    ) -> Result<(), FaultKind> {
+        if !limits.force_model_check {
+            return Ok(());
+        }
+        let (low, high) = (
+            spec.lower_stop_rad + STOP_MARGIN_RAD,
+            spec.upper_stop_rad - STOP_MARGIN_RAD,
+        );
+        if !cfg.theta_rad.iter().all(|q| (low..=high).contains(q)) {
+            self.reset();
+            return Ok(());
+        }
+        let Ok(terms) = model.equation_terms_at(cfg, theta_dot_rad_per_s) else {
+            // A singular configuration: the motion checks fault on it.
+            self.reset();
+            return Ok(());
+        };
+        let p = terms.mass * theta_dot_rad_per_s;
+        let torque =
+            spec.motor.link_torques_nm(applied_v, theta_dot_rad_per_s) - terms.gravity_nm - terms.bias_nm;
+        let Some(mut s) = self.running else {
+            // Started with the lags in steady state and both low passes at
+            // zero: r and the filtered reading agree from here on.
+            self.running = Some(Running {
+                integral_nm_s: p,
+                r_nm: Vector3::zeros(),
+                sensor_n: Vector3::zeros(),
+                previous_mass: terms.mass,
+                previous_torque_nm: torque,
+                lagged_torque_nm: torque,
+                previous_force_n: *force_n,
+                lagged_force_n: *force_n,
+                over_ticks: 0,
+            });
+            self.residual_n = Some(Vector3::zeros());
+            return Ok(());
+        };
+        s.lagged_torque_nm = self.lag.step(&s.lagged_torque_nm, &torque, &s.previous_torque_nm);
+        s.previous_torque_nm = torque;
+        s.lagged_force_n = self.lag.step(&s.lagged_force_n, force_n, &s.previous_force_n);
+        s.previous_force_n = *force_n;
+        s.integral_nm_s +=
+            (s.lagged_torque_nm + s.r_nm) * period_s + (terms.mass - s.previous_mass) * theta_dot_rad_per_s;
+        s.previous_mass = terms.mass;
+        s.r_nm = (p - s.integral_nm_s) * (self.gain / period_s);
+        s.sensor_n += (s.lagged_force_n - s.sensor_n) * self.gain;
+        let residual = external_force_n(cfg, &s.r_nm).map(|f| s.sensor_n - f);
+        self.residual_n = residual;
+        let mut worst: Option<(u8, f32)> = None;
+        if let Some(e) = residual {
+            for (axis, v) in (0u8..).zip(e.iter()) {
+                // A NaN counts as over (never silently passes).
+                if !(v.abs() <= limits.force_model_mismatch_n)
+                    && worst.is_none_or(|(_, w)| !(v.abs() <= w.abs()))
+                {
+                    worst = Some((axis, *v));
+                }
+            }
+        }
+        s.over_ticks = if worst.is_some() {
+            s.over_ticks.saturating_add(1)
+        } else {
+            0
+        };
+        self.running = Some(s);
+        match worst {
+            Some((axis, mismatch_n)) if s.over_ticks >= self.persistence_ticks => {
+                Err(FaultKind::ForceModelMismatch { axis, mismatch_n })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// F = J⁻ᵀ τ, N, for joint torques `tau_nm`, N·m, at `cfg`: with
+/// J = U⁻¹ diag(d), d_i = u_i · J e_i, J⁻ᵀ τ = Uᵀ (τ_i / d_i). `None` near
+/// a serial singularity (|d_i| < 1 mm/rad). Control tick (no solve).
+///
+/// ```
+/// use delta_controller::residual::external_force_n;
+/// use delta_core::configuration::Configuration;
+/// use delta_core::nalgebra::Vector3;
+/// use delta_core::Geometry;
+///
+/// let cfg = Configuration::of(&Geometry::<f32>::default(), &Vector3::new(0.9, 1.0, 1.1)).unwrap();
+/// let f = Vector3::new(0.3, -1.0, 2.0);
+/// // The joint torques of a handle force map back to it: Jᵀ F → F.
+/// let back = external_force_n(&cfg, &(cfg.jacobian.transpose() * f)).unwrap();
+/// assert!((back - f).norm() < 1e-4);
+/// ```
+pub fn external_force_n(cfg: &Configuration<f32>, tau_nm: &Vector3<f32>) -> Option<Vector3<f32>> {
+    let u = &cfg.rods_m;
+    let mut scaled = Vector3::zeros();
+    for i in 0..3 {
+        let d = u.row(i).transpose().dot(&cfg.jacobian.column(i));
+        if !(d.abs() >= MIN_LEVER_M * cfg.rod_m(i).norm()) {
+            return None;
+        }
+        scaled[i] = tau_nm[i] / d;
+    }
+    Some(u.transpose() * scaled)
+}
