@@ -148,7 +148,6 @@ mod tests {
     #[test]
     fn default_device() {
         let s = specs(&Config::default());
-        println!("{s:?}");
         assert_eq!(s.model_name(), MODEL_NAME);
         assert_eq!(s.loop_rate_hz, 1000.0);
         assert_eq!(s.max_scene_objects, 8);
