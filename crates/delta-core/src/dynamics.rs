@@ -601,6 +601,62 @@ impl<T: Real> DeltaModel<T> {
         Ok(self.mass_and_bias(cfg, None)?.0)
     }
 
+    /// M's platform share m_p Jᵀ J, kg·m², at a [`Configuration`]: with the
+    /// three [`DeltaModel::leg_mass_matrix_at`] it sums to M (4.3.1), so a
+    /// caller may refresh the legs one per tick. Control tick (a 3×3
+    /// product).
+    pub fn platform_mass_matrix_at(&self, cfg: &Configuration<T>) -> Matrix3<T> {
+        cfg.jacobian.tr_mul(&cfg.jacobian) * self.inertia.platform_mass_kg
+    }
+
+    /// M's share of leg `leg` (0-2), Φ_iᵀ M_i Φ_i, kg·m², at a
+    /// [`Configuration`], in the closed form of [`DeltaModel::mass_matrix_at`]
+    /// (the same terms, summed separately: equal to it within rounding).
+    /// `Singular` when the leg's rods are along the joint axis. Control tick
+    /// (a third of M's cost).
+    ///
+    /// ```
+    /// use delta_core::configuration::Configuration;
+    /// use delta_core::dynamics::DeltaModel;
+    /// use delta_core::nalgebra::Vector3;
+    ///
+    /// let model = DeltaModel::<f64>::default();
+    /// let cfg = Configuration::of(&model.geometry, &Vector3::new(0.9, 1.0, 1.1)).unwrap();
+    /// let mut m = model.platform_mass_matrix_at(&cfg);
+    /// for leg in 0..3 {
+    ///     m += model.leg_mass_matrix_at(&cfg, leg).unwrap();
+    /// }
+    /// assert!((m - model.mass_matrix_at(&cfg).unwrap()).norm() < 1e-15);
+    /// ```
+    pub fn leg_mass_matrix_at(
+        &self,
+        cfg: &Configuration<T>,
+        leg: usize,
+    ) -> Result<Matrix3<T>, DynamicsError> {
+        let g = &self.geometry;
+        let leg = leg % LEGS;
+        let (k0, ka, krz, kb, k33) = self.leg_constants();
+        let st = cfg.leg(g, leg)?;
+        let (phi_row, theta3_row) = cfg.passive_rows(g, leg, &st);
+        let (s2, c2) = (st.sin_q[1], st.cos_q[1]);
+        let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
+        let a = ka * c3 * c3 + krz * s3 * s3;
+        let b = kb * c2 * c3;
+        let d = kb * s2 * s3;
+        let cross = phi_row * b - theta3_row * d;
+        let mut m = phi_row * phi_row.transpose() * a + theta3_row * theta3_row.transpose() * k33;
+        for r in 0..3 {
+            m[(leg, r)] += cross[r];
+            m[(r, leg)] += cross[r];
+        }
+        m[(leg, leg)] += k0;
+        if m.iter().all(|v| v.is_finite()) {
+            Ok(m)
+        } else {
+            Err(KinematicsError::Singular.into())
+        }
+    }
+
     /// C(θ, θ̇): velocity-product torques, N·m (4.3.1): the inverse dynamics
     /// with θ̈ = 0, g = 0, F = 0 (section 4.3). No gravity. Control tick.
     pub fn bias_forces(
