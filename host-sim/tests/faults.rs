@@ -243,6 +243,10 @@ fn the_matrix_stays_within_its_limits() {
         "encoder-jump",
         "force-spike",
         "force-saturation",
+        // The force sensor against the model (delta_controller::residual).
+        "force-offset",
+        "motor-disconnected",
+        "supply-sag",
     ] {
         assert_eq!(row(caught)["detected"], true, "{caught}");
     }

@@ -86,10 +86,12 @@ pub struct Limits {
     /// ([`crate::residual`], [`FaultKind::ForceModelMismatch`]; true).
     pub force_model_check: bool,
     /// The force sensor may disagree with the model's estimate of the
-    /// handle force by this much on an axis, N (1.5; see
-    /// [`crate::residual`] for the reasoning and the measurements).
+    /// handle force by this much on an axis, N (1.5: three times the
+    /// largest fault-free residual measured on the simulator, 0.47 N, and
+    /// below the 2 N default injected offset; see [`crate::residual`]).
     pub force_model_mismatch_n: f32,
-    /// ... for this long before it is a fault, ms (20).
+    /// ... for this long before it is a fault, ms (20: longer than the
+    /// wall-impact transients, under 10 ms; rounded to whole ticks).
     pub force_model_persistence_ms: u32,
     /// K_o: the bandwidth of the momentum observer and of the sensor's
     /// matching filter, rad/s (50, a time constant of 20 ms; at most half

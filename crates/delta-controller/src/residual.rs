@@ -15,22 +15,62 @@
 //! device applied over the last tick):
 //!
 //! ```text
-//! r = K_o ( p − p(0) − ∫ (τ_m − G + Ṁ θ̇ − c + r) dt ),   c = C(θ, θ̇) θ̇
+//! r = K_o ( p − p(0) − ∫ (τ_m − G + r) dt )
 //! ```
 //!
-//! Since ṗ = Ṁ θ̇ + M θ̈ = τ_m + Jᵀ F − G + Ṁ θ̇ − c (4.3.1), ṙ = K_o (Jᵀ F − r):
-//! r is the external joint torque Jᵀ F through a first-order low pass of
-//! bandwidth K_o, without any acceleration. Discretised (forward Euler, Ṁ θ̇
-//! dt as (M_k − M_{k−1}) θ̇_k) it is exactly r_k = (1 − a) r_{k−1} + a Jᵀ F
-//! with a = K_o dt, so the sensor goes through the same filter
+//! Since ṗ = Ṁ θ̇ + M θ̈ = τ_m + Jᵀ F − G + (Ṁ θ̇ − c) (4.3.1), c = C(θ, θ̇) θ̇,
+//! ṙ = K_o (Jᵀ F − r): r is the external joint torque Jᵀ F through a
+//! first-order low pass of bandwidth K_o, without any acceleration. The
+//! velocity-product term Ṁ θ̇ − c = Cᵀ θ̇ is left out: quadratic in θ̇, it
+//! is negligible at haptic speeds (measured: with it, from the full
+//! [`DeltaModel::equation_terms_at`] and Ṁ by differences, the largest
+//! fault-free residual of every scenario below changed by under 0.002 N)
+//! and would cost about 320 instructions more per tick on the Cortex-M4F.
+//! Discretised (forward Euler) it is exactly
+//! r_k = (1 − a) r_{k−1} + a Jᵀ F with a = K_o dt, so the sensor goes
+//! through the same filter
 //! f_k = (1 − a) f_{k−1} + a F_k; both start at zero when the check starts
 //! and so agree from the first tick on. The residual is
 //! f − J⁻ᵀ r, N, with J⁻ᵀ = Uᵀ diag(1/d), d_i = u_i · J e_i (the
 //! configuration's J = U⁻¹ diag(d)): no solve.
 //!
-//! M, c and G come from [`DeltaModel::equation_terms_at`] on the tick's
-//! [`Configuration`] (computed once by the estimator; nothing is
-//! recomputed). Control tick, fixed size, no allocation.
+//! The estimator's θ̇ is a filtered differentiator (cut-off ω_c, 200 rad/s),
+//! so p lags the true momentum by ω_c/(s + ω_c); the torques the observer
+//! integrates and the force reading go through the same lag (a Tustin low pass) to
+//! stay in phase with it. Without that, every wall impact left a transient
+//! of up to 1.5 N (a 2 N push onto the impedance wall); with it 0.5 N.
+//!
+//! M and G come from the model on the tick's [`Configuration`] (computed
+//! once by the estimator; no kinematics is recomputed): G
+//! ([`DeltaModel::gravity_at`]) and M's platform share every tick, M's leg
+//! shares ([`DeltaModel::leg_mass_matrix_at`]) one leg per tick, so that
+//! the check adds a third of M's cost to a tick (M moves little in the 3 ms
+//! a leg's share may be old); the check starts once the three are fresh.
+//! Control tick, fixed size, no allocation.
+//!
+//! **When it is checked** ([`crate::App`]): while Active (so homed) with
+//! valid kinematics and plausible readings (the range/rate checks pass), and
+//! more than 0.05 rad from the joint stops, whose torques are outside the
+//! model; it restarts from zero on every entry to Active, after a stop and
+//! after a gap in the ticks. In Idle and Fault the motors are off or
+//! braked and the arms may rest on their stops; homing drives them into the
+//! stops. It is not gated on voltage saturation: the observer uses the
+//! voltage actually applied (after the voltage and current clamps), so a
+//! saturated drive is still modelled.
+//!
+//! **Defaults and measurements** (the simulator, whose plant shares the
+//! controller's model, so these are the floor of a real device's residual):
+//! the largest |f − J⁻ᵀ r| on any axis in fault-free runs is 0.47 N over the
+//! walls and circle scenarios of every strategy at 1 kHz (0.14-0.47 N by
+//! strategy), 0.39 N over the 516 points of the stability map (1-8 kHz,
+//! stiff walls that buzz included) and its 32 hand checks. The threshold
+//! 1.5 N leaves three times that for what a real device adds (dry friction
+//! n c is ≈ 0.16 N at the handle per joint and varies by tens of %; a 20 %
+//! error in the task-space mass of 0.33-0.40 kg at 2 m/s² is 0.16 N) and
+//! stays below the default injected sensor offset (2 N); the persistence
+//! 20 ms outlasts the impact transients (under 10 ms); K_o = 50 rad/s
+//! (τ = 20 ms) averages the encoder quantisation of θ̇ while a 3 N offset is
+//! found within 36 ms (tests/it/residual.rs).
 
 use delta_core::configuration::Configuration;
 use delta_core::dynamics::DeltaModel;
@@ -60,8 +100,6 @@ struct Running {
     r_nm: Vector3<f32>,
     /// The force sensor through the observer's filter, N.
     sensor_n: Vector3<f32>,
-    /// M of the last tick, kg·m².
-    previous_mass: Matrix3<f32>,
     /// The integrand τ_m − G − c of the last tick, N·m, and its lagged
     /// value (the velocity estimate's lag, see [`Lag`]).
     previous_torque_nm: Vector3<f32>,
@@ -102,6 +140,13 @@ impl Lag {
 /// documentation). Fixed size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceResidual {
+    /// The legs' shares of M ([`DeltaModel::leg_mass_matrix_at`]), one
+    /// refreshed per tick, kg·m².
+    leg_mass: [Matrix3<f32>; 3],
+    /// The leg refreshed next.
+    next_leg: usize,
+    /// How many leg shares are fresh since the check (re)started (0-3).
+    legs_ready: u8,
     /// a = K_o dt.
     gain: f32,
     lag: Lag,
@@ -124,6 +169,9 @@ impl ForceResidual {
             persistence_ticks: (ticks as u32).max(1),
             running: None,
             residual_n: None,
+            leg_mass: [Matrix3::zeros(); 3],
+            next_leg: 0,
+            legs_ready: 0,
         }
     }
 
@@ -133,6 +181,7 @@ impl ForceResidual {
     pub fn reset(&mut self) {
         self.running = None;
         self.residual_n = None;
+        self.legs_ready = 0;
     }
 
     /// The last tick's residual f − J⁻ᵀ r, N (`None` while the check is
@@ -172,14 +221,27 @@ impl ForceResidual {
             self.reset();
             return Ok(());
         }
-        let Ok(terms) = model.equation_terms_at(cfg, theta_dot_rad_per_s) else {
+        // M is refreshed one leg per tick (a third of its cost; M moves
+        // little in 3 ms); the check starts once all three are fresh.
+        let leg = self.next_leg;
+        let (Ok(leg_mass), Ok(gravity_nm)) = (model.leg_mass_matrix_at(cfg, leg), model.gravity_at(cfg))
+        else {
             // A singular configuration: the motion checks fault on it.
             self.reset();
             return Ok(());
         };
-        let p = terms.mass * theta_dot_rad_per_s;
-        let torque =
-            spec.motor.link_torques_nm(applied_v, theta_dot_rad_per_s) - terms.gravity_nm - terms.bias_nm;
+        self.leg_mass[leg] = leg_mass;
+        self.next_leg = (leg + 1) % 3;
+        if self.legs_ready < 3 {
+            self.legs_ready += 1;
+            if self.legs_ready < 3 {
+                return Ok(());
+            }
+        }
+        let mass =
+            model.platform_mass_matrix_at(cfg) + self.leg_mass[0] + self.leg_mass[1] + self.leg_mass[2];
+        let p = mass * theta_dot_rad_per_s;
+        let torque = spec.motor.link_torques_nm(applied_v, theta_dot_rad_per_s) - gravity_nm;
         let Some(mut s) = self.running else {
             // Started with the lags in steady state and both low passes at
             // zero: r and the filtered reading agree from here on.
@@ -187,7 +249,6 @@ impl ForceResidual {
                 integral_nm_s: p,
                 r_nm: Vector3::zeros(),
                 sensor_n: Vector3::zeros(),
-                previous_mass: terms.mass,
                 previous_torque_nm: torque,
                 lagged_torque_nm: torque,
                 previous_force_n: *force_n,
@@ -201,9 +262,7 @@ impl ForceResidual {
         s.previous_torque_nm = torque;
         s.lagged_force_n = self.lag.step(&s.lagged_force_n, force_n, &s.previous_force_n);
         s.previous_force_n = *force_n;
-        s.integral_nm_s +=
-            (s.lagged_torque_nm + s.r_nm) * period_s + (terms.mass - s.previous_mass) * theta_dot_rad_per_s;
-        s.previous_mass = terms.mass;
+        s.integral_nm_s += (s.lagged_torque_nm + s.r_nm) * period_s;
         s.r_nm = (p - s.integral_nm_s) * (self.gain / period_s);
         s.sensor_n += (s.lagged_force_n - s.sensor_n) * self.gain;
         let residual = external_force_n(cfg, &s.r_nm).map(|f| s.sensor_n - f);

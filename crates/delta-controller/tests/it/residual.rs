@@ -55,6 +55,8 @@ fn run(
             match (app.force_residual_n(), app.config().limits.force_model_check) {
                 (Some(r), true) => out.max_residual_before_n = out.max_residual_before_n.max(r.amax()),
                 (None, false) => {}
+                // M's three leg shares are refreshed first.
+                (None, true) if k < 2 => {}
                 (r, on) => panic!("tick {k}: residual {r:?} with the check {on}"),
             }
         } else if let State::Fault(kind) = app.state() {
