@@ -272,7 +272,7 @@ impl ForceResidual {
             for (axis, v) in (0u8..).zip(e.iter()) {
                 // A NaN counts as over (never silently passes).
                 if !(v.abs() <= limits.force_model_mismatch_n)
-                    && worst.is_none_or(|(_, w)| !(v.abs() <= w.abs()))
+                    && worst.map_or(true, |(_, w)| !(v.abs() <= w.abs()))
                 {
                     worst = Some((axis, *v));
                 }
