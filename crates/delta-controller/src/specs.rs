@@ -82,7 +82,7 @@ fn min_eigenvalue(m: &Matrix3<f32>) -> f32 {
     if !sym.iter().all(|v| v.is_finite()) {
         return 0.0;
     }
-    sym.symmetric_eigenvalues().min()
+    delta_core::mat3::min_eigenvalue_symmetric(&sym)
 }
 
 /// The specifications of the device `config` describes. Offline.

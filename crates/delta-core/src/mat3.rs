@@ -79,3 +79,47 @@ pub fn solve_spd<T: Real>(m: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> 
     let a = Vector3::new(a0, a1, a2);
     a.iter().all(|v| v.is_finite()).then_some(a)
 }
+
+/// The smallest eigenvalue of the symmetric 3×3 matrix `m` (its upper
+/// triangle is read), in closed form (Smith, "Eigenvalues of a symmetric
+/// 3 × 3 matrix", Comm. ACM 4(4), 1961): with q = tr m/3,
+/// p = √(‖m − qI‖²_F/6) and r = det((m − qI)/p)/2, the eigenvalues are
+/// q + 2p cos(φ + 2πk/3), φ = acos(r)/3; the smallest is k = 1. No
+/// iteration (nalgebra's symmetric eigensolver is 3 KiB of code on the
+/// MCU); cosines in the scalar's precision ([`crate::trig`]). Accurate to
+/// a few ε of ‖m‖ for distinct eigenvalues and to about √ε near a repeated
+/// one (acos near ±1): 1.5·10⁻⁸ relative in f64, 3.5·10⁻⁴ in f32. NaN for
+/// a non-finite input. Offline (the specifications record).
+///
+/// ```
+/// use delta_core::mat3::min_eigenvalue_symmetric;
+/// use delta_core::nalgebra::Matrix3;
+///
+/// let m = Matrix3::new(4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0);
+/// let reference = m.symmetric_eigenvalues().min();
+/// assert!((min_eigenvalue_symmetric(&m) - reference).abs() < 1e-12);
+/// ```
+pub fn min_eigenvalue_symmetric<T: Real>(m: &Matrix3<T>) -> T {
+    let (a00, a11, a22) = (m[(0, 0)], m[(1, 1)], m[(2, 2)]);
+    let (a01, a02, a12) = (m[(0, 1)], m[(0, 2)], m[(1, 2)]);
+    let off = a01 * a01 + a02 * a02 + a12 * a12;
+    let three = T::one() + T::one() + T::one();
+    let q = (a00 + a11 + a22) / three;
+    let (d0, d1, d2) = (a00 - q, a11 - q, a22 - q);
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + (off + off);
+    if p2 == T::zero() {
+        // A multiple of the identity (p2 is NaN for a non-finite input).
+        return q;
+    }
+    let six = three + three;
+    let p = (p2 / six).sqrt();
+    let (b00, b11, b22) = (d0 / p, d1 / p, d2 / p);
+    let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
+    let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+    let half = T::one() / (T::one() + T::one());
+    let r = (det * half).max(-T::one()).min(T::one());
+    let phi = r.acos() / three;
+    let two_pi_3 = T::two_pi() / three;
+    let (_, c) = crate::trig::sin_cos(phi + two_pi_3);
+    q + (p + p) * c
+}
