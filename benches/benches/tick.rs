@@ -209,8 +209,14 @@ fn core_tick<T: Real>(c: &mut Criterion, strategy: Strategy, rec: &Recording, na
     });
 }
 
+/// The strategies with a law of their own (`AnyController`); the streaming
+/// application modes (force command, local model) render the host's input.
+fn laws() -> impl Iterator<Item = Strategy> {
+    Strategy::ALL.into_iter().filter(|s| s.is_implemented())
+}
+
 fn ticks(c: &mut Criterion) {
-    for strategy in Strategy::ALL {
+    for strategy in laws() {
         let rec = record(strategy);
         eprintln!(
             "{}: {} active ticks recorded from the walls scenario",
@@ -230,7 +236,7 @@ fn cpu_time_table() {
         "  {:<16} {:>12} {:>14} {:>14}",
         "strategy", "app tick f32", "core tick f32", "core tick f64"
     );
-    for strategy in Strategy::ALL {
+    for strategy in laws() {
         let rec = record(strategy);
         let n = rec.frames.len();
         let app = cpu_median_ns(n, || {
