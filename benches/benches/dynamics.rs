@@ -8,6 +8,16 @@
 //!   1.77 / 1.10 µs; forward_dynamics 3.18 / 2.28 µs; inverse_dynamics (9×9)
 //!   3.52 / 2.33 µs; full-model RHS (plant, f64) 2.58 µs. Gravity compensation
 //!   every tick costs about a thousandth of a 1 kHz period on the host.
+//! - 2026-12-16 (after issue 10's closed-form M, C, G; load average ≈ 4.6,
+//!   part of `cargo bench -p delta-benches -- --warm-up-time 1
+//!   --measurement-time 2`), criterion estimate (wall) / CPU-time median,
+//!   f64 then f32: gravity_torques 312 / 198 ns, 348 / 210 ns; mass_matrix
+//!   1.64 µs / 300 ns, 357 / 315 ns; forward_dynamics 1.31 µs / 393 ns
+//!   (wall interval 0.66-2.6 µs: the load), 437 / 408 ns; inverse_dynamics
+//!   (9×9) 2.10 / 1.69 µs, 1.94 / 1.63 µs; full-model RHS (plant, f64, at
+//!   rest) 430 / 430 ns. The CPU medians are the numbers to compare; they
+//!   are 3.5-9× below the 2026-12-14 estimates (wall time, also loaded) for
+//!   gravity, M and forward dynamics.
 
 use common::cpu_line;
 use criterion::{black_box, criterion_group, Criterion};

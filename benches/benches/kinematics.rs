@@ -9,6 +9,13 @@
 //!   eigenvalues) 1.16 / 0.83 µs. One estimate tick (fk + jacobian) is about
 //!   0.5 µs on the host. On-MCU cycle counts come with the firmware (QEMU
 //!   -icount).
+//! - 2026-12-16 (after issue 10's closed forms; load average ≈ 4.6, part of
+//!   `cargo bench -p delta-benches -- --warm-up-time 1 --measurement-time
+//!   2`), criterion estimate (wall) / CPU-time median, f64 then f32: ik 72 /
+//!   71 ns, 92 / 60 ns; fk (one polish step on the chosen root) 191 / 190
+//!   ns, 300 / 198 ns; jacobian (adjugate) 43 / 41 ns, 69 / 48 ns;
+//!   conditioning 743 / 688 ns, 621 / 596 ns. On the MCU: `cargo xtask
+//!   mcu-bench` (README "Performance").
 
 use common::cpu_line;
 use criterion::{black_box, criterion_group, Criterion};

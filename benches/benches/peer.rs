@@ -24,7 +24,18 @@
 //!
 //! Results log (host x86_64, shared 2-core machine with other builds
 //! running; MuJoCo 4.1.0):
-//! RESULTS_LOG
+//! - 2026-12-16, load average ≈ 4.5, `mujoco` 4.1.0 from PyPI in a venv
+//!   put first on PATH (`PATH=/tmp/mj/bin:$PATH cargo bench -p
+//!   delta-benches --bench peer`), two runs. Ours: RK4 at h = 1 ms is
+//!   within 1.7·10⁻⁹ rad (3.5·10⁻⁶ counts) of the reference at 656× /
+//!   680× real time in CPU time (651× / 680× wall); h = 1 ms is the largest
+//!   step the 1 ms samples allow, so our side of the ratio is a lower
+//!   bound. MuJoCo: at h = 1 ms every integrator is off by 2.6 counts;
+//!   within one count the fastest is Euler at h = 0.5 ms (0.66 counts,
+//!   3.2·10⁻⁴ rad) at 92.5× / 97.1× CPU (67× / 97× wall); implicitfast
+//!   at 0.5 ms 91× CPU; RK4 at 0.5 ms 29× CPU. Ratio delta-core / MuJoCo
+//!   at equal accuracy: 7.1× and 7.0× in CPU time (9.7× and 7.0× wall).
+//!   MuJoCo's figures include one Python call per 1 ms sample.
 
 use std::path::Path;
 use std::process::Command;

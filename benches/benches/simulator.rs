@@ -7,7 +7,17 @@
 //! Results log (host x86_64, `cargo bench -p delta-benches --bench simulator
 //! -- --warm-up-time 1 --measurement-time 3`, criterion medians, shared
 //! 2-core machine with other builds running):
-//! RESULTS_LOG
+//! - 2026-12-16, load average ≈ 4 (another session's tests on both cores),
+//!   criterion point estimates (wall) / CPU-time medians of the benchmark
+//!   thread: plant rhs f64 667 / 467 ns; plant step 1 ms (RK4 at the
+//!   default 0.5 ms step, i.e. two steps, stops, sensors) 5.91 / 3.72 µs,
+//!   i.e. 269× real time in CPU time for the plant alone; mechanism forward
+//!   dynamics f64 610 / 376 ns. A second run beside a compile gave wall
+//!   medians three times higher (11.9 µs per 1 ms step) and CPU medians
+//!   within 1 % (3.69 µs): quote the CPU column. The whole walls run
+//!   (plant + controller app + recording) reaches about 220× real time in
+//!   CPU time (`summary.json` `real_time_factor_cpu`; see README
+//!   "Performance").
 
 use std::time::{Duration, Instant};
 

@@ -16,7 +16,28 @@
 //! Results log (host x86_64, `cargo bench -p delta-benches --bench tick --
 //! --warm-up-time 1 --measurement-time 3`, criterion medians, on the shared
 //! 2-core machine with other builds running; target: ≤ 1 µs median):
-//! RESULTS_LOG
+//! - 2026-12-16, load average ≈ 4 (another session's tests on both cores),
+//!   per tick, criterion wall median / CPU-time median (31 replays), ns:
+//!
+//!   | strategy        | app tick f32 | core tick f32 | core tick f64 |
+//!   |-----------------|--------------|---------------|---------------|
+//!   | impedance       | 464 / 330    | 375 / 228     | 343 / 228     |
+//!   | admittance      | 547 / 361    | 364 / 259     | 392 / 263     |
+//!   | force           | 471 / 331    | 354 / 229     | 316 / 229     |
+//!   | modal           | 799 / 556    | 669 / 451     | 731 / 493     |
+//!   | computed-torque | 802 / 610    | 509 / 500     | 491 / 487     |
+//!   | pd-gravity      | 690 / 456    | 538 / 349     | 513 / 335     |
+//!
+//!   `Configuration::near` f32 alone: 190 ns CPU. Target met for every
+//!   strategy in both precisions, in wall and CPU time (worst: computed
+//!   torque's app tick, 0.80 µs wall, 0.61 µs CPU); before issue 10 the
+//!   impedance tick took about 1.7 µs. The wall medians carry the load: an
+//!   earlier run at load ≈ 2 gave criterion estimates within 4 % of the CPU
+//!   medians (impedance app tick 337 ns, core f32 233 ns, core f64 223 ns).
+//!   The bench now iterates over the laws only (`Strategy::is_implemented`):
+//!   `Strategy::ALL` gained the streaming modes force-command and
+//!   local-model, which have no `AnyController`, and the bench panicked
+//!   with `Unsupported(ForceCommand)`.
 
 use std::time::{Duration, Instant};
 
