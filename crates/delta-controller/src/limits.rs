@@ -93,6 +93,13 @@ pub struct Limits {
     /// ... for this long before it is a fault, ms (20: longer than the
     /// wall-impact transients, under 10 ms; rounded to whole ticks).
     pub force_model_persistence_ms: u32,
+    /// The check judges only after this long from its (re)start, ms (100):
+    /// enabling on a sagged platform (after a fault) engages a wall at
+    /// full voltage, and the reversal under saturation left a model
+    /// mismatch of over 1.5 N for 25 ms (measured: a host stall, then
+    /// re-enabling impedance 7 mm inside the wall) that no sensor fault
+    /// caused.
+    pub force_model_settle_ms: u32,
     /// K_o: the bandwidth of the momentum observer and of the sensor's
     /// matching filter, rad/s (50, a time constant of 20 ms; at most half
     /// the tick rate).
@@ -118,6 +125,7 @@ impl Default for Limits {
             force_model_check: true,
             force_model_mismatch_n: 1.5,
             force_model_persistence_ms: 20,
+            force_model_settle_ms: 100,
             force_model_bandwidth_rad_per_s: 50.0,
             thermal: ThermalModel::default(),
             max_consecutive_overruns: 3,

@@ -109,6 +109,8 @@ struct Running {
     lagged_force_n: Vector3<f32>,
     /// Consecutive ticks over the threshold.
     over_ticks: u32,
+    /// Ticks since the start, up to the settling time.
+    ticks: u32,
 }
 
 /// The lag of the velocity estimate, ω_c/(s + ω_c) (the estimator's
@@ -152,6 +154,8 @@ pub struct ForceResidual {
     lag: Lag,
     /// The persistence in ticks (at least 1).
     persistence_ticks: u32,
+    /// [`Limits::force_model_settle_ms`] in ticks.
+    settle_ticks: u32,
     running: Option<Running>,
     residual_n: Option<Vector3<f32>>,
 }
@@ -163,7 +167,9 @@ impl ForceResidual {
     pub fn new(limits: &Limits, period_s: f32, derivative_cutoff_rad_per_s: f32) -> Self {
         // Rounded to whole ticks (20 ms: 20 ticks at 1 kHz, 160 at 8 kHz).
         let ticks = limits.force_model_persistence_ms as f32 * 1.0e-3 / period_s + 0.5;
+        let settle = limits.force_model_settle_ms as f32 * 1.0e-3 / period_s + 0.5;
         Self {
+            settle_ticks: settle as u32,
             gain: limits.force_model_bandwidth_rad_per_s * period_s,
             lag: Lag::new(derivative_cutoff_rad_per_s, period_s),
             persistence_ticks: (ticks as u32).max(1),
@@ -254,6 +260,7 @@ impl ForceResidual {
                 previous_force_n: *force_n,
                 lagged_force_n: *force_n,
                 over_ticks: 0,
+                ticks: 0,
             });
             self.residual_n = Some(Vector3::zeros());
             return Ok(());
@@ -277,6 +284,11 @@ impl ForceResidual {
                     worst = Some((axis, *v));
                 }
             }
+        }
+        s.ticks = s.ticks.saturating_add(1);
+        if s.ticks < self.settle_ticks {
+            // Settling after the (re)start: observed, not judged.
+            worst = None;
         }
         s.over_ticks = if worst.is_some() {
             s.over_ticks.saturating_add(1)
