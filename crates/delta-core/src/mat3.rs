@@ -95,7 +95,7 @@ pub fn solve_spd<T: Real>(m: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> 
 /// use delta_core::mat3::min_eigenvalue_symmetric;
 /// use delta_core::nalgebra::Matrix3;
 ///
-/// let m = Matrix3::new(4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0);
+/// let m = Matrix3::<f64>::new(4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0);
 /// let reference = m.symmetric_eigenvalues().min();
 /// assert!((min_eigenvalue_symmetric(&m) - reference).abs() < 1e-12);
 /// ```
