@@ -485,6 +485,28 @@ impl<T: Real> DeltaModel<T> {
         Ok(Configuration::of(&self.geometry, theta)?)
     }
 
+    /// Leg `leg`'s terms of M_p = [[k_0, B, −D], [B, A, 0], [−D, 0, k_33]]
+    /// (see [`DeltaModel::mass_and_bias`]) at `cfg`: the rows of φ_i and
+    /// θ_i3 in θ, A, B, D (kg·m²) and the cross row B Φ_φ − D Φ_θ3, shared
+    /// by M and by one leg's share of it. Control tick.
+    fn leg_mass_terms(&self, cfg: &Configuration<T>, leg: usize, st: &LegState<T>) -> LegMassTerms<T> {
+        let (_, ka, krz, kb, _) = self.leg_constants();
+        let (phi_row, theta3_row) = cfg.passive_rows(&self.geometry, leg, st);
+        let (s2, c2) = (st.sin_q[1], st.cos_q[1]);
+        let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
+        let a = ka * c3 * c3 + krz * s3 * s3;
+        let b = kb * c2 * c3;
+        let d = kb * s2 * s3;
+        LegMassTerms {
+            phi_row,
+            theta3_row,
+            a,
+            b,
+            d,
+            cross: phi_row * b - theta3_row * d,
+        }
+    }
+
     /// M and, with rates, C at `cfg` in closed form (see
     /// [`DeltaModel::equation_terms_at`]).
     ///
@@ -532,14 +554,17 @@ impl<T: Real> DeltaModel<T> {
         for leg in 0..LEGS {
             let st = cfg.leg(g, leg)?;
             let (e_phi, e_x) = passive_axes(leg, &st);
-            let (phi_row, theta3_row) = cfg.passive_rows(g, leg, &st);
+            let LegMassTerms {
+                phi_row,
+                theta3_row,
+                a,
+                b,
+                d,
+                cross,
+            } = self.leg_mass_terms(cfg, leg, &st);
             let (s2, c2) = (st.sin_q[1], st.cos_q[1]);
             let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
-            let a = ka * c3 * c3 + krz * s3 * s3;
-            let b = kb * c2 * c3;
-            let d = kb * s2 * s3;
             // M += k_0 e eᵀ + A a aᵀ + k_33 b bᵀ + e wᵀ + w eᵀ, w = B a − D b.
-            let cross = phi_row * b - theta3_row * d;
             for r in 0..3 {
                 for col in 0..3 {
                     m[(r, col)] += a * phi_row[r] * phi_row[col] + k33 * theta3_row[r] * theta3_row[col];
@@ -633,17 +658,16 @@ impl<T: Real> DeltaModel<T> {
         cfg: &Configuration<T>,
         leg: usize,
     ) -> Result<Matrix3<T>, DynamicsError> {
-        let g = &self.geometry;
         let leg = leg % LEGS;
-        let (k0, ka, krz, kb, k33) = self.leg_constants();
-        let st = cfg.leg(g, leg)?;
-        let (phi_row, theta3_row) = cfg.passive_rows(g, leg, &st);
-        let (s2, c2) = (st.sin_q[1], st.cos_q[1]);
-        let (s3, c3) = (st.sin_q[2], st.cos_q[2]);
-        let a = ka * c3 * c3 + krz * s3 * s3;
-        let b = kb * c2 * c3;
-        let d = kb * s2 * s3;
-        let cross = phi_row * b - theta3_row * d;
+        let (k0, _, _, _, k33) = self.leg_constants();
+        let st = cfg.leg(&self.geometry, leg)?;
+        let LegMassTerms {
+            phi_row,
+            theta3_row,
+            a,
+            cross,
+            ..
+        } = self.leg_mass_terms(cfg, leg, &st);
         let mut m = phi_row * phi_row.transpose() * a + theta3_row * theta3_row.transpose() * k33;
         for r in 0..3 {
             m[(leg, r)] += cross[r];
@@ -962,3 +986,13 @@ crate::impl_cast!(DeltaModel {
     inertia,
     gravity_m_per_s2
 });
+
+/// One leg's mass terms ([`DeltaModel::leg_mass_terms`]).
+struct LegMassTerms<T: Real> {
+    phi_row: Vector3<T>,
+    theta3_row: Vector3<T>,
+    a: T,
+    b: T,
+    d: T,
+    cross: Vector3<T>,
+}
