@@ -8,6 +8,9 @@
 use delta_api::{Device, Material, Mode, Object, Shape};
 use delta_proto::{BoardId, StateId};
 
+mod common;
+use common::offset_mm;
+
 fn for_ticks(dev: &Device, ticks: u64, mut step: impl FnMut(&Device)) {
     let start = dev.sample().ticks;
     while dev.sample().ticks < start + ticks {
@@ -15,16 +18,6 @@ fn for_ticks(dev: &Device, ticks: u64, mut step: impl FnMut(&Device)) {
         let s = dev.wait_tick().unwrap();
         assert_ne!(s.state.state, StateId::Fault, "{:?}", dev.status());
     }
-}
-
-fn offset_mm(dev: &Device) -> f64 {
-    let c = dev.specs().workspace_centre_m;
-    let x = dev.position();
-    (0..3)
-        .map(|k| (x[k] - f64::from(c[k])).powi(2))
-        .sum::<f64>()
-        .sqrt()
-        * 1e3
 }
 
 #[test]

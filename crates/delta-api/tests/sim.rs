@@ -6,6 +6,9 @@
 use delta_api::{ApiError, Device, Material, Mode, Object, Shape};
 use delta_proto::StateId;
 
+mod common;
+use common::offset_mm;
+
 /// Runs `step` once per new device tick for `ticks` ticks of device time;
 /// returns the application loop's iterations.
 fn for_ticks(dev: &Device, ticks: u64, mut step: impl FnMut(&Device)) -> u64 {
@@ -28,16 +31,6 @@ fn for_ticks(dev: &Device, ticks: u64, mut step: impl FnMut(&Device)) -> u64 {
         );
     }
     iterations
-}
-
-fn offset_mm(dev: &Device) -> f64 {
-    let c = dev.specs().workspace_centre_m;
-    let x = dev.position();
-    (0..3)
-        .map(|k| (x[k] - f64::from(c[k])).powi(2))
-        .sum::<f64>()
-        .sqrt()
-        * 1e3
 }
 
 #[test]
