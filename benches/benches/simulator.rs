@@ -25,7 +25,7 @@ use common::{cpu_line, cpu_median_ns};
 use criterion::{black_box, criterion_group, Criterion};
 use delta_core::dynamics::DeltaModel;
 use delta_core::nalgebra::Vector3;
-use delta_core::plant::Plant;
+use delta_core::plant::{Plant, State};
 use delta_proto::Actuation;
 use delta_sim::{PlantSim, ScriptedPush, SimConfig, SECTION_7_1_START_M};
 
@@ -34,16 +34,22 @@ mod common;
 /// Periods of the replayed drive.
 const PERIODS: usize = 1500;
 
-fn plant(c: &mut Criterion) {
+/// The plant and a state for one right-hand side: moving, with the sensor
+/// loaded (every term non-trivial), and the holding voltages, V.
+fn rhs_input() -> (Plant<f64>, State<f64>, Vector3<f64>) {
     let p = Plant::<f64>::default();
     let (mut s, u) = p
         .rest_state(&Vector3::new(0.01, -0.005, 0.091))
         .expect("reachable");
-    // Moving, with the sensor loaded: every term is non-trivial.
     s[3] = 0.3;
     s[4] = -0.2;
     s[5] = 0.1;
     s[8] -= 0.7 / p.sensor.stiffness_n_per_m;
+    (p, s, u)
+}
+
+fn plant(c: &mut Criterion) {
+    let (p, s, u) = rhs_input();
     c.bench_function("plant rhs f64", |b| {
         b.iter(|| p.rhs(black_box(&s), &u, &Vector3::new(0.0, 0.0, -0.7)))
     });
@@ -88,14 +94,7 @@ fn plant(c: &mut Criterion) {
 /// The same in CPU time of this thread.
 fn cpu_time_table() {
     println!("\nin CPU time of the benchmark thread (median of 31 runs):");
-    let p = Plant::<f64>::default();
-    let (mut s, u) = p
-        .rest_state(&Vector3::new(0.01, -0.005, 0.091))
-        .expect("reachable");
-    s[3] = 0.3;
-    s[4] = -0.2;
-    s[5] = 0.1;
-    s[8] -= 0.7 / p.sensor.stiffness_n_per_m;
+    let (p, s, u) = rhs_input();
     cpu_line("plant rhs f64", 20_000, || {
         let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::new(0.0, 0.0, -0.7)));
     });

@@ -753,15 +753,8 @@ mod tests {
             time_us: 41_000,
             theta_rad: [1.0; 3],
             x_m: [0.0, 0.0, 0.09],
-            force_n: [0.0; 3],
-            voltage_v: [0.0; 3],
-            reference_x_m: [0.0; 3],
-            reference_force_n: [0.0; 3],
             state: delta_proto::StateId::Active,
-            fault_flags: 0,
-            overruns: 0,
-            faults_total: 0,
-            passivity_dissipated_j: 0.0,
+            ..Telemetry::BOOT
         };
         assert!(check_telemetry(&t).is_ok());
         t.x_m[1] = f32::NAN;

@@ -270,19 +270,10 @@ fn nonsense_telemetry_is_an_error_naming_the_field_and_the_tick() {
         tick_rate_hz: 1000,
     };
     let t = Telemetry {
-        seq: 0,
-        time_us: 0,
         theta_rad: [1.0; 3],
         x_m: [0.0, f32::NAN, 0.09],
-        force_n: [0.0; 3],
-        voltage_v: [0.0; 3],
-        reference_x_m: [0.0; 3],
-        reference_force_n: [0.0; 3],
         state: StateId::Active,
-        fault_flags: 0,
-        overruns: 0,
-        faults_total: 0,
-        passivity_dissipated_j: 0.0,
+        ..Telemetry::BOOT
     };
     let mut reply = frame(&hello);
     reply.extend(frame(&DeviceMsg::Actuation {
