@@ -183,6 +183,16 @@ fn write3(p: [*mut f64; 3], v: [f64; 3]) -> Result<c_int, DhdError> {
     Ok(0)
 }
 
+/// Writes `v` to the caller's `p` (`NullArgument` if it is null).
+fn write1<T>(p: *mut T, v: T) -> Result<c_int, DhdError> {
+    if p.is_null() {
+        return Err(DhdError::NullArgument);
+    }
+    // SAFETY: checked non-null; the caller passes a writable value.
+    unsafe { *p = v };
+    Ok(0)
+}
+
 fn open_device() -> c_int {
     if state().is_some() {
         set_error(DhdError::DeviceInUse);
@@ -340,27 +350,15 @@ pub extern "C" fn dhdGetSystemRev(id: c_char) -> c_int {
 #[no_mangle]
 pub extern "C" fn dhdGetVersion(ver: *mut f64, id: c_char) -> c_int {
     call(id, |d, _| {
-        if ver.is_null() {
-            return Err(DhdError::NullArgument);
-        }
         let [major, minor, _] = d.info().firmware_version;
-        // SAFETY: checked non-null.
-        unsafe { *ver = f64::from(major) + f64::from(minor) / 10.0 };
-        Ok(0)
+        write1(ver, f64::from(major) + f64::from(minor) / 10.0)
     })
 }
 
 /// Serial number: 0 (the device has none).
 #[no_mangle]
 pub extern "C" fn dhdGetSerialNumber(sn: *mut u16, id: c_char) -> c_int {
-    call(id, |_, _| {
-        if sn.is_null() {
-            return Err(DhdError::NullArgument);
-        }
-        // SAFETY: checked non-null.
-        unsafe { *sn = 0 };
-        Ok(0)
-    })
+    call(id, |_, _| write1(sn, 0))
 }
 
 /// [`SDK_VERSION`].
@@ -749,14 +747,7 @@ thread_local! {
 /// The velocity threshold last set from this thread, mm/s (1000 by default).
 #[no_mangle]
 pub extern "C" fn dhdGetVelocityThreshold(val: *mut u32, id: c_char) -> c_int {
-    call(id, |_, _| {
-        if val.is_null() {
-            return Err(DhdError::NullArgument);
-        }
-        // SAFETY: checked non-null.
-        unsafe { *val = VELOCITY_THRESHOLD_MM_S.with(Cell::get) };
-        Ok(0)
-    })
+    call(id, |_, _| write1(val, VELOCITY_THRESHOLD_MM_S.with(Cell::get)))
 }
 
 /// True when a byte is waiting on standard input (a terminal in canonical
