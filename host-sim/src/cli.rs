@@ -57,6 +57,19 @@ pub enum Command {
     Faults(FaultsArgs),
     /// Stability map: the stiffest wall each loop rate and grip renders, with and without passivity control, next to the bounds.
     Stability(StabilityArgs),
+    /// A free-running device (controller + plant at 1 kHz, the board's streaming protocol) on a pseudo-terminal: open serial:/dev/pts/N.
+    Emulate(EmulateArgs),
+}
+
+/// `emulate` arguments.
+#[derive(Debug, Args)]
+pub struct EmulateArgs {
+    /// Send State and Telemetry every N ticks (1: every tick, the board on USB; 20: its UART).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub telemetry_every: u32,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
 }
 
 /// `faults` arguments.

@@ -360,7 +360,7 @@ impl<S: Transport> Client<S> {
                 }
                 return Ok(None);
             }
-            let mut chunk = [0u8; 256];
+            let mut chunk = [0u8; 1024];
             match self.stream.read(&mut chunk) {
                 Ok(0) => {
                     return Err(LinkError::Closed {
@@ -467,14 +467,19 @@ impl<S: Transport> Client<S> {
                 }
             }
         };
-        // Replies to earlier Hellos may still come: drain until 300 ms of
-        // silence (at most 3 s).
+        // Replies to earlier Hellos may still come: drain until 300 ms
+        // without one (at most 3 s; a streaming device's telemetry does not
+        // extend the wait).
         let drain_end = Instant::now() + Duration::from_secs(3);
+        let mut quiet = (Instant::now() + Duration::from_millis(300)).min(drain_end);
         loop {
-            let quiet = (Instant::now() + Duration::from_millis(300)).min(drain_end);
-            match self.next(quiet)? {
+            // A streaming device's frame cut by the deadline stays whole.
+            match self.next_frame(quiet, true)? {
                 None => break,
                 Some(Ok(m)) => {
+                    if matches!(m, DeviceMsg::HelloReply { .. }) {
+                        quiet = (Instant::now() + Duration::from_millis(300)).min(drain_end);
+                    }
                     self.note(&m);
                 }
                 Some(Err(_)) => {}
@@ -603,10 +608,13 @@ impl<S: Transport> Client<S> {
     }
 
     /// The next telemetry frame a streaming device sends, `None` after
-    /// `window`; validated like the lockstep telemetry.
+    /// `window`; validated like the lockstep telemetry. Other frames are
+    /// noted on the way (the `State` of the tick, fault events).
     pub fn next_telemetry(&mut self, window: Duration) -> Result<Option<Telemetry>, LinkError> {
         let deadline = Instant::now() + window;
-        while let Some(outcome) = self.next(deadline)? {
+        // A frame still arriving at the deadline is completed by the next
+        // call (short windows on a slow UART).
+        while let Some(outcome) = self.next_frame(deadline, true)? {
             match outcome {
                 Ok(DeviceMsg::Telemetry(t)) => {
                     check_telemetry(&t).map_err(|reason| LinkError::Protocol {

@@ -84,6 +84,7 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
         Command::Device(a) => device::run(a, cli.json),
         Command::Design(a) => design_cmd::run(&params, a, !cli.json),
         Command::View(a) => Ok(view::run(&params, a, cli.json)?),
+        Command::Emulate(a) => emulate(a),
         Command::Faults(a) => {
             let options = faults::matrix::MatrixOptions {
                 strategies: a.strategies.clone(),
@@ -101,4 +102,62 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
         }
         Command::Stability(a) => stability::run(&params, a, !cli.json),
     }
+}
+
+/// `host-sim emulate`: starts the [`link::emulator::Emulator`], prints the
+/// port to open (stdout, at once) and runs until `--duration` or an
+/// interrupt; reports the device's counters.
+fn emulate(args: &cli::EmulateArgs) -> Result<Report, HostError> {
+    use std::io::Write as _;
+    let duration = match args.duration {
+        Some(d) if !(d.is_finite() && d > 0.0 && d < 1e7) => {
+            return Err(HostError::input(format!(
+                "--duration {d}: must be a positive number of seconds"
+            )))
+        }
+        d => d.map(std::time::Duration::from_secs_f64),
+    };
+    let emulator = link::emulator::Emulator::start(link::emulator::EmulatorOptions {
+        telemetry_every: args.telemetry_every,
+    })?;
+    let spec = emulator.spec();
+    eprintln!(
+        "host-sim: emulated board running at {} — open it as {spec} (e.g. DELTA_HAPTICS_LINK={spec}); {}",
+        emulator.path().display(),
+        match duration {
+            Some(d) => format!("stops after {:.0} s", d.as_secs_f64()),
+            None => "Ctrl-C stops it".into(),
+        }
+    );
+    println!("{spec}");
+    let _ = std::io::stdout().flush();
+    let start = std::time::Instant::now();
+    while duration.map_or(true, |d| start.elapsed() < d) && emulator.is_running() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let stats = emulator.stop()?;
+    let json = serde_json::json!({
+        "ticks": stats.ticks,
+        "late": stats.late,
+        "dropped_frames": stats.dropped_frames,
+        "sent_bytes": stats.sent_bytes,
+        "received_bytes": stats.received_bytes,
+        "commands_applied": stats.session.applied,
+        "commands_refused": stats.session.refused,
+        "link_errors": stats.session.link_errors,
+        "hellos": stats.session.hellos,
+    });
+    let text = format!(
+        "emulator: {} ticks ({} late), {} B sent, {} B received, {} frames dropped; {} commands applied, {} refused, {} link errors, {} handshakes\n",
+        stats.ticks,
+        stats.late,
+        stats.sent_bytes,
+        stats.received_bytes,
+        stats.dropped_frames,
+        stats.session.applied,
+        stats.session.refused,
+        stats.session.link_errors,
+        stats.session.hellos
+    );
+    Ok(Report { json, text })
 }

@@ -1,8 +1,10 @@
 //! The backends the I/O thread drives, one tick at a time: the controller
-//! app in-process ([`SimBackend`]) or over a protocol link in lockstep with
+//! app in-process ([`SimBackend`]), over a protocol link in lockstep with
 //! the plant simulator on the host ([`LockstepBackend`], QEMU or a serial
-//! port). The plant is the same `delta_sim::PlantSim` everywhere, powered
-//! up with the arms on their upper stops (the device must home).
+//! port), or a free-running device that streams its ticks
+//! ([`StreamingBackend`]: the board, `host-sim emulate`). The simulated
+//! plant is the same `delta_sim::PlantSim` everywhere, powered up with the
+//! arms on their upper stops (the device must home).
 
 use std::net::TcpStream;
 
@@ -29,6 +31,9 @@ pub struct TickOut {
     pub state: HapticState,
     /// Its telemetry.
     pub telemetry: Telemetry,
+    /// Device ticks since the previous one returned (1 in lockstep; the
+    /// telemetry decimation, or more after a gap, when streaming).
+    pub advanced: u64,
 }
 
 /// What the handshake told.
@@ -186,6 +191,7 @@ impl Backend for SimBackend {
         Ok(TickOut {
             state: self.app.haptic_state(),
             telemetry: out.telemetry,
+            advanced: 1,
         })
     }
 
@@ -201,6 +207,66 @@ impl Backend for SimBackend {
 
     fn finish(&mut self) -> Result<(), ApiError> {
         Ok(())
+    }
+}
+
+/// The [`HapticState`] of each tick of a device on a link: the device's
+/// own (it sends one per tick in the application modes), or else one made
+/// from the telemetry, with a finite-difference velocity and the last
+/// command facts the device reported.
+#[derive(Debug, Clone, Copy)]
+struct States {
+    previous: Option<(u64, [f32; 3])>,
+    last_seen: HapticState,
+}
+
+impl States {
+    fn new() -> Self {
+        Self {
+            previous: None,
+            last_seen: HapticState::BOOT,
+        }
+    }
+
+    /// The state of the tick of telemetry `t`; `device` is the newest
+    /// state the device sent.
+    fn state(&mut self, t: &Telemetry, device: Option<HapticState>) -> HapticState {
+        let state = match device {
+            Some(s) if s.seq == t.seq => s,
+            _ => {
+                let v = match self.previous {
+                    Some((t0, x0)) if t.time_us > t0 => {
+                        let dt = (t.time_us - t0) as f32 * 1e-6;
+                        [
+                            (t.x_m[0] - x0[0]) / dt,
+                            (t.x_m[1] - x0[1]) / dt,
+                            (t.x_m[2] - x0[2]) / dt,
+                        ]
+                    }
+                    _ => [0.0; 3],
+                };
+                HapticState {
+                    seq: t.seq,
+                    time_us: t.time_us,
+                    x_m: t.x_m,
+                    x_dot_m_per_s: v,
+                    force_n: t.force_n,
+                    applied_force_n: [0.0; 3],
+                    state: t.state,
+                    fault_flags: t.fault_flags,
+                    flags: self.last_seen.flags & delta_proto::haptic::FLAG_HOMED
+                        | if t.state == StateId::Idle {
+                            delta_proto::haptic::FLAG_HOMED
+                        } else {
+                            0
+                        },
+                    ..self.last_seen
+                }
+            }
+        };
+        self.previous = Some((t.time_us, t.x_m));
+        self.last_seen = state;
+        state
     }
 }
 
@@ -252,8 +318,7 @@ pub struct LockstepBackend<W: Wire> {
     plant: PlantSim,
     tick: u64,
     info: LinkInfo,
-    previous: Option<(u64, [f32; 3])>,
-    last_seen: HapticState,
+    states: States,
 }
 
 impl<W: Wire> std::fmt::Debug for LockstepBackend<W> {
@@ -273,44 +338,53 @@ impl LockstepBackend<QemuLink<TcpStream>> {
     }
 }
 
-impl LockstepBackend<Client<serial::Port>> {
-    /// Opens the serial port and the session.
-    pub fn serial(spec: &serial::SerialSpec) -> Result<Self, ApiError> {
-        let options = ClientOptions {
-            reply_timeout: std::time::Duration::from_secs(2),
-            ..serial::serial_client_options()
-        };
-        let client = serial::open(spec, options)?;
-        let name = format!("serial:{}", spec.path);
-        Self::from_wire(client, &name)
+/// Opens the serial port and the session: the backend the device's board
+/// calls for (lockstep for QEMU on a pty, streaming for a free-running
+/// board or the emulator), and whether it paces itself.
+pub fn serial(spec: &serial::SerialSpec) -> Result<(Box<dyn Backend>, bool), ApiError> {
+    let options = ClientOptions {
+        reply_timeout: std::time::Duration::from_secs(2),
+        ..serial::serial_client_options()
+    };
+    let client = serial::open(spec, options)?;
+    let name = format!("serial:{}", spec.path);
+    Ok(if client.info().board.is_free_running() {
+        (Box::new(StreamingBackend::from_wire(client, &name)?), true)
+    } else {
+        (Box::new(LockstepBackend::from_wire(client, &name)?), false)
+    })
+}
+
+/// The handshake's facts of `wire`; refuses a device older than protocol
+/// 1.2.
+fn link_info<W: Wire>(wire: &mut W, name: &str) -> Result<LinkInfo, ApiError> {
+    let client = wire.client()?;
+    let d = client.info();
+    if d.protocol_version.minor < 2 {
+        return Err(ApiError::Protocol {
+            device: d.protocol_version,
+        });
     }
+    Ok(LinkInfo {
+        name: name.to_owned(),
+        board: d.board,
+        protocol_version: d.protocol_version,
+        firmware_version: d.firmware_version,
+        period_us: client.period_us(),
+    })
 }
 
 impl<W: Wire> LockstepBackend<W> {
     /// The backend on an open `wire` (its handshake done) named `name`;
     /// refuses a device older than protocol 1.2.
     pub fn from_wire(mut wire: W, name: &str) -> Result<Self, ApiError> {
-        let client = wire.client()?;
-        let d = client.info();
-        if d.protocol_version.minor < 2 {
-            return Err(ApiError::Protocol {
-                device: d.protocol_version,
-            });
-        }
-        let info = LinkInfo {
-            name: name.to_owned(),
-            board: d.board,
-            protocol_version: d.protocol_version,
-            firmware_version: d.firmware_version,
-            period_us: client.period_us(),
-        };
+        let info = link_info(&mut wire, name)?;
         Ok(Self {
             wire,
             plant: plant()?,
             tick: 0,
             info,
-            previous: None,
-            last_seen: HapticState::BOOT,
+            states: States::new(),
         })
     }
 
@@ -347,49 +421,131 @@ impl<W: Wire> Backend for LockstepBackend<W> {
         let client = self.wire.client()?;
         let reply = client.exchange(seq, &frame)?;
         let t = reply.telemetry;
-        let state = match client.last_state() {
-            // The device's own state of this tick (application modes).
-            Some(s) if s.seq == t.seq => s,
-            // Other states: the telemetry, with a finite-difference
-            // velocity and the last command facts the device reported.
-            _ => {
-                let v = match self.previous {
-                    Some((t0, x0)) if t.time_us > t0 => {
-                        let dt = (t.time_us - t0) as f32 * 1e-6;
-                        [
-                            (t.x_m[0] - x0[0]) / dt,
-                            (t.x_m[1] - x0[1]) / dt,
-                            (t.x_m[2] - x0[2]) / dt,
-                        ]
-                    }
-                    _ => [0.0; 3],
-                };
-                HapticState {
-                    seq: t.seq,
-                    time_us: t.time_us,
-                    x_m: t.x_m,
-                    x_dot_m_per_s: v,
-                    force_n: t.force_n,
-                    applied_force_n: [0.0; 3],
-                    state: t.state,
-                    fault_flags: t.fault_flags,
-                    flags: self.last_seen.flags & delta_proto::haptic::FLAG_HOMED
-                        | if t.state == StateId::Idle {
-                            delta_proto::haptic::FLAG_HOMED
-                        } else {
-                            0
-                        },
-                    ..self.last_seen
-                }
-            }
-        };
-        self.previous = Some((t.time_us, t.x_m));
-        self.last_seen = state;
+        let state = self.states.state(&t, client.last_state());
         self.plant
             .step(&reply.actuation, &mut NoUser)
             .map_err(HostError::from)?;
         self.tick += 1;
-        Ok(TickOut { state, telemetry: t })
+        Ok(TickOut {
+            state,
+            telemetry: t,
+            advanced: 1,
+        })
+    }
+
+    fn info(&self) -> LinkInfo {
+        self.info.clone()
+    }
+
+    fn finish(&mut self) -> Result<(), ApiError> {
+        self.wire.finish()
+    }
+}
+
+/// How long a streaming device may stay silent before the link counts as
+/// lost (a generous deadline: the board sends telemetry every 1-20 ms).
+const TELEMETRY_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// While waiting for telemetry, a `Heartbeat` this often when nothing else
+/// was sent: the device's watchdog in the application modes is 10 ms.
+const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_millis(4);
+
+/// A free-running device ([`BoardId::is_free_running`]: the board over USB
+/// or its UART, the emulator): it ticks on its own clock and streams
+/// `Telemetry` (and `State` in the application modes); [`Backend::tick`]
+/// waits for the next telemetry, keeping the device's link watchdog fed
+/// with heartbeats whenever nothing else went out for [`HEARTBEAT_PERIOD`].
+/// Nothing is simulated on the host.
+pub struct StreamingBackend<W: Wire> {
+    wire: W,
+    info: LinkInfo,
+    states: States,
+    last_seq: Option<u32>,
+    sent: bool,
+}
+
+impl<W: Wire> std::fmt::Debug for StreamingBackend<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StreamingBackend")
+            .field("link", &self.info.name)
+            .field("last_seq", &self.last_seq)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<W: Wire> StreamingBackend<W> {
+    /// The backend on an open `wire` (its handshake done) named `name`;
+    /// refuses a device older than protocol 1.2.
+    pub fn from_wire(mut wire: W, name: &str) -> Result<Self, ApiError> {
+        let info = link_info(&mut wire, name)?;
+        Ok(Self {
+            wire,
+            info,
+            states: States::new(),
+            last_seq: None,
+            sent: false,
+        })
+    }
+
+    /// The link's counters (retransmissions, timeouts, …).
+    pub fn link_stats(&self) -> Option<host_sim::client::LinkStats> {
+        self.wire.client_ref().map(Client::stats)
+    }
+}
+
+impl<W: Wire> Backend for StreamingBackend<W> {
+    fn command(&mut self, command: Command) -> Result<(), ApiError> {
+        self.sent = true;
+        Ok(self.wire.client()?.command(command)?)
+    }
+
+    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError> {
+        self.sent = true;
+        Ok(self.wire.client()?.force_command(seq, force_n)?)
+    }
+
+    fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[Object<f32>],
+    ) -> Result<Result<(), SceneRefusal>, ApiError> {
+        self.sent = true;
+        Ok(self.wire.client()?.upload_scene(generation, objects)?)
+    }
+
+    fn specs(&mut self) -> Result<Specs, ApiError> {
+        self.sent = true;
+        Ok(self.wire.client()?.specs()?)
+    }
+
+    fn tick(&mut self) -> Result<TickOut, ApiError> {
+        let deadline = std::time::Instant::now() + TELEMETRY_WAIT;
+        let t = loop {
+            let client = self.wire.client()?;
+            if !std::mem::take(&mut self.sent) {
+                client.heartbeat()?;
+            }
+            match client.next_telemetry(HEARTBEAT_PERIOD)? {
+                Some(t) => break t,
+                None if std::time::Instant::now() >= deadline => {
+                    return Err(ApiError::Timeout {
+                        what: "telemetry from the streaming device",
+                        waited: TELEMETRY_WAIT,
+                    })
+                }
+                None => {}
+            }
+        };
+        let device_state = self.wire.client()?.last_state();
+        let advanced = self
+            .last_seq
+            .map_or(1, |last| u64::from(t.seq.wrapping_sub(last)).max(1));
+        self.last_seq = Some(t.seq);
+        Ok(TickOut {
+            state: self.states.state(&t, device_state),
+            telemetry: t,
+            advanced,
+        })
     }
 
     fn info(&self) -> LinkInfo {

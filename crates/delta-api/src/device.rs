@@ -38,7 +38,8 @@ pub struct Sample {
     pub telemetry: Telemetry,
     /// When the I/O thread published it.
     pub received: Instant,
-    /// Ticks run since the device was opened.
+    /// Device ticks run since the device was opened (a streaming device
+    /// may send one sample per several ticks).
     pub ticks: u64,
 }
 
@@ -178,12 +179,12 @@ impl Device {
     /// ([`Device::calibrate`]).
     pub fn open(spec: &str) -> Result<Self, ApiError> {
         let spec: DeviceSpec = spec.parse()?;
-        let backend: Box<dyn Backend> = match &spec {
-            DeviceSpec::Sim(user) => Box::new(SimBackend::new(*user)?),
-            DeviceSpec::Qemu => Box::new(LockstepBackend::qemu()?),
-            DeviceSpec::Serial(s) => Box::new(LockstepBackend::serial(s)?),
+        let (backend, paces_itself): (Box<dyn Backend>, bool) = match &spec {
+            DeviceSpec::Sim(user) => (Box::new(SimBackend::new(*user)?), false),
+            DeviceSpec::Qemu => (Box::new(LockstepBackend::qemu()?), false),
+            DeviceSpec::Serial(s) => crate::backend::serial(s)?,
         };
-        Self::with_backend(backend, true)
+        Self::with_backend(backend, !paces_itself)
     }
 
     /// Opens a device on `backend`; `real_time` paces the ticks at the
@@ -686,8 +687,12 @@ fn io_thread(
                 shared.lock().scene_refusal = Some((gen, reason));
             }
         }
-        let TickOut { state, telemetry } = backend.tick()?;
-        ticks += 1;
+        let TickOut {
+            state,
+            telemetry,
+            advanced,
+        } = backend.tick()?;
+        ticks += advanced;
         let now = Instant::now();
         {
             let mut g = shared.lock();

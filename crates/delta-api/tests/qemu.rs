@@ -6,19 +6,10 @@
 //! Phases are counted in device ticks.
 
 use delta_api::{Device, Material, Mode, Object, Shape};
-use delta_proto::{BoardId, StateId};
+use delta_proto::BoardId;
 
 mod common;
-use common::offset_mm;
-
-fn for_ticks(dev: &Device, ticks: u64, mut step: impl FnMut(&Device)) {
-    let start = dev.sample().ticks;
-    while dev.sample().ticks < start + ticks {
-        step(dev);
-        let s = dev.wait_tick().unwrap();
-        assert_ne!(s.state.state, StateId::Fault, "{:?}", dev.status());
-    }
-}
+use common::{each_tick as for_ticks, offset_mm};
 
 #[test]
 fn the_api_drives_the_firmware_in_qemu() {

@@ -7,7 +7,7 @@ use delta_api::{ApiError, Device, Material, Mode, Object, Shape};
 use delta_proto::StateId;
 
 mod common;
-use common::offset_mm;
+use common::{each_tick, offset_mm};
 
 /// Runs `step` once per new device tick for `ticks` ticks of device time;
 /// returns the application loop's iterations.
@@ -102,7 +102,7 @@ fn local_model_floor_and_input_errors() {
     let g = dev.set_scene(&[floor]).unwrap();
     dev.set_mode(Mode::LocalModel).unwrap();
     dev.wait_scene(g).unwrap();
-    for_ticks(&dev, 500, |_| {});
+    each_tick(&dev, 500, |_| {});
     let z = dev.position()[2];
     assert!(
         z > f64::from(c[2]) + 0.0015,

@@ -23,6 +23,14 @@
 //! A sensor frame ticks the app at `now_us = seq × period_us`
 //! ([`Config::period_us`]), so a host running the same [`App`] in-process
 //! with that clock gets bit-identical results.
+//!
+//! **Free-running devices** ([`BoardId::is_free_running`]: the board, the
+//! host's emulator) tick on their own clock instead ([`Session::tick_free`],
+//! the board's protocol): each tick sends `State` (application modes) and
+//! `Telemetry` (every [`Session::set_telemetry_every`]-th tick), and a
+//! `Fault { code, detail }` when the controller enters Fault or its fault
+//! changes; `Sensors` and `Exit` are ignored (counted in
+//! [`SessionStats::ignored`]). Everything else is answered as above.
 
 use delta_proto::{
     encode_device, BoardId, DeviceMsg, HostDecoder, HostMsg, ProtoError, MAX_FRAME, PROTOCOL_VERSION,
@@ -107,6 +115,8 @@ pub struct SessionStats {
     /// Command frames older than the last command's: ignored, neither
     /// applied nor answered (the host has its acknowledgement).
     pub stale_commands: u32,
+    /// Lockstep frames (`Sensors`, `Exit`) a free-running device ignored.
+    pub ignored: u32,
 }
 
 /// True when sequence number `seq` comes before `last` (serial-number
@@ -188,6 +198,10 @@ pub struct Session {
     acks: Acks<DeviceMsg>,
     stats: SessionStats,
     watchdog_fired: bool,
+    /// Free running: the fault last reported (code, detail).
+    reported_fault: Option<(delta_proto::FaultCode, u16)>,
+    telemetry_every: u32,
+    ticks_to_telemetry: u32,
 }
 
 impl Session {
@@ -209,7 +223,60 @@ impl Session {
             acks: Acks::new(),
             stats: SessionStats::default(),
             watchdog_fired: false,
+            reported_fault: None,
+            telemetry_every: 1,
+            ticks_to_telemetry: 0,
         })
+    }
+
+    /// Free running: send `State` and `Telemetry` every `every`-th tick (1:
+    /// every tick, as the board does on USB; the board's UART sends every
+    /// 20th). 0 counts as 1.
+    pub fn set_telemetry_every(&mut self, every: u32) {
+        self.telemetry_every = every.max(1);
+        self.ticks_to_telemetry = 0;
+    }
+
+    /// One tick of a free-running device at its own time `now_us` with the
+    /// sensor readings `frame` (see the module documentation): runs the
+    /// app, sends what the tick has to say through `port`, returns the
+    /// motor drive to apply.
+    pub fn tick_free<P: Port>(
+        &mut self,
+        now_us: u64,
+        frame: &delta_proto::SensorFrame,
+        port: &mut P,
+    ) -> delta_proto::Actuation {
+        port.tick_started();
+        let out = self.app.tick_staged(now_us, frame, &mut PortClock(port));
+        port.tick_done(out.telemetry.state);
+        self.stats.ticks = self.stats.ticks.saturating_add(1);
+        let fault = match self.app.state() {
+            crate::State::Fault(kind) => Some((kind.code(), kind.detail())),
+            _ => None,
+        };
+        if let Some((code, detail)) = fault.filter(|_| fault != self.reported_fault) {
+            Self::send_msg(port, &DeviceMsg::Fault { code, detail });
+        }
+        self.reported_fault = fault;
+        if self.ticks_to_telemetry == 0 {
+            self.ticks_to_telemetry = self.telemetry_every;
+            if self.is_application_mode() {
+                Self::send_msg(port, &DeviceMsg::State(self.app.haptic_state()));
+            }
+            Self::send_msg(port, &DeviceMsg::Telemetry(out.telemetry));
+        }
+        self.ticks_to_telemetry -= 1;
+        out.actuation
+    }
+
+    /// True while an application mode (force command, local model) is
+    /// Active: the ticks then send `State`.
+    fn is_application_mode(&self) -> bool {
+        matches!(
+            self.app.state(),
+            crate::State::Active(Strategy::ForceCommand | Strategy::LocalModel)
+        )
     }
 
     /// The controller.
@@ -356,6 +423,9 @@ impl Session {
                 Self::send_msg(port, &reply);
             }
             HostMsg::Heartbeat => self.app.heartbeat(),
+            HostMsg::Sensors { .. } | HostMsg::Exit if self.board.is_free_running() => {
+                self.stats.ignored = self.stats.ignored.saturating_add(1);
+            }
             HostMsg::Sensors { seq, frame } => {
                 if self.last_seq == Some(seq) {
                     self.stats.repeats = self.stats.repeats.saturating_add(1);
@@ -406,11 +476,9 @@ impl Session {
             seq,
             actuation: out.actuation,
         };
-        let application = matches!(
-            self.app.state(),
-            crate::State::Active(Strategy::ForceCommand | Strategy::LocalModel)
-        );
-        let state = application.then(|| DeviceMsg::State(self.app.haptic_state()));
+        let state = self
+            .is_application_mode()
+            .then(|| DeviceMsg::State(self.app.haptic_state()));
         for msg in [Some(actuation), state, Some(DeviceMsg::Telemetry(out.telemetry))]
             .into_iter()
             .flatten()

@@ -45,8 +45,8 @@ impl ProtocolVersion {
 /// record ([`HostMsg::SpecsRequest`], [`DeviceMsg::Specs`]) and the streamed
 /// [`DeviceMsg::State`]; the strategies `force-command` and `local-model`;
 /// the parameters `force-command-max-age` and `velocity-threshold`). 1.2
-/// only appends variants.
-pub const PROTOCOL_VERSION: ProtocolVersion = ProtocolVersion { major: 1, minor: 2 };
+/// only appends variants; so does 1.3 ([`BoardId::Emulator`]).
+pub const PROTOCOL_VERSION: ProtocolVersion = ProtocolVersion { major: 1, minor: 3 };
 
 /// The oldest peer version this crate talks to: 1.1 (a 1.0 peer has a
 /// different message layout behind the same major version; 1.2 appended
@@ -65,16 +65,28 @@ pub enum BoardId {
     Qemu = 1,
     /// The controller running in-process on the host (simulation).
     Host = 2,
+    /// The board's streaming protocol emulated on the host: the controller
+    /// and the plant simulator ticking in real time on their own clock,
+    /// behind a pseudo-terminal (`host-sim emulate`; protocol 1.3).
+    Emulator = 3,
 }
 
 impl BoardId {
-    /// Name for JSON and logs: `stm32f407`, `qemu`, `host`.
+    /// Name for JSON and logs: `stm32f407`, `qemu`, `host`, `emulator`.
     pub const fn name(self) -> &'static str {
         match self {
             Self::Stm32f407 => "stm32f407",
             Self::Qemu => "qemu",
             Self::Host => "host",
+            Self::Emulator => "emulator",
         }
+    }
+
+    /// True for a device that ticks on its own clock and streams its
+    /// telemetry (the board, the emulator); false for a lockstep device
+    /// that ticks once per host `Sensors` frame (QEMU, in-process).
+    pub const fn is_free_running(self) -> bool {
+        matches!(self, Self::Stm32f407 | Self::Emulator)
     }
 }
 

@@ -11,7 +11,7 @@
 //!
 //! | task        | kind                           | prio | does                                                      |
 //! |-------------|--------------------------------|------|-----------------------------------------------------------|
-//! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; `Heartbeat` and `EmergencyStop` are flagged for the tick at once; messages → `commands` |
+//! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; every valid frame restarts the link watchdog and `EmergencyStop` is flagged for the tick at once; messages → `commands` |
 //! | `tx_dma`    | hardware: DMA1 stream 6 complete | 5  | next chunk of the TX queue to the DMA                    |
 //! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board fault conditions, the local Home button, `Device::poll_tick`, output gate, telemetry hand-off, overrun flag, watchdog feed |
 //! | `usb_fs`    | hardware: OTG_FS               | 3    | USB CDC-ACM: `usb-device` poll, received packets into the USB frame decoder (same path as the UART's), the next 64-byte packet out |
@@ -620,6 +620,10 @@ mod app {
             }
             Ok(msg) => {
                 FRAMES_OK.fetch_add(1, Ordering::Relaxed);
+                // Any valid host frame keeps the link alive (as in
+                // `Session::feed`): a host streaming force commands every
+                // tick need not send heartbeats as well.
+                HEARTBEAT.store(true, Ordering::Release);
                 match msg {
                     HostMsg::Hello { .. } => {
                         HOST_PORT.on_hello(port);

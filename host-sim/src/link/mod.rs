@@ -10,6 +10,7 @@
 //! `now_us = tick × period` clock, so the two can be compared sample by
 //! sample.
 
+pub mod emulator;
 pub mod inject;
 pub mod loopback;
 pub mod pty;

@@ -111,6 +111,21 @@ impl PtyPort {
         &self.path
     }
 
+    /// Writes that would block return `WouldBlock` instead (a device that
+    /// must never wait for its host: [`super::emulator`]).
+    pub fn set_nonblocking(&self) -> Result<(), LinkError> {
+        let fd = self.master.as_raw_fd();
+        let flags = nix::fcntl::fcntl(fd, nix::fcntl::FcntlArg::F_GETFL).map_err(|e| errno("F_GETFL", e))?;
+        let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
+        nix::fcntl::fcntl(fd, nix::fcntl::FcntlArg::F_SETFL(flags)).map_err(|e| errno("F_SETFL", e))?;
+        Ok(())
+    }
+
+    /// How long one `read` waits for bytes ([`READ_POLL`] unless set).
+    pub fn set_read_timeout(&mut self, timeout: Duration) {
+        self.read_timeout = timeout;
+    }
+
     fn poll(&self, timeout: Duration) -> io::Result<PollFlags> {
         let mut fds = [PollFd::new(self.master.as_raw_fd(), PollFlags::POLLIN)];
         loop {

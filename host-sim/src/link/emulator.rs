@@ -1,0 +1,262 @@
+//! [`Emulator`] (`host-sim emulate`): a free-running device on a
+//! pseudo-terminal, for trying the board's streaming protocol (and every
+//! application written against it) without a board.
+//!
+//! The device is the controller app with the board's configuration
+//! (`Config::default()`: link watchdog on, homing on a `Home` command) and
+//! the plant simulator (powered up with the arms on their upper stops, no
+//! user), ticking on its own at the controller's rate (1 kHz) on a thread
+//! of this process. Its protocol is the board's ([`Session::tick_free`]):
+//! `HelloReply` with [`BoardId::Emulator`], acknowledged commands,
+//! `State` (application modes) and `Telemetry` every tick (every
+//! [`EmulatorOptions::telemetry_every`]-th: 20 is the board's UART),
+//! `Fault` events; `Sensors` and `Exit` are ignored. Applications open the
+//! slave side as a serial port (`serial:/dev/pts/N`).
+//!
+//! Timing: the device's clock is its tick count × the period, so the
+//! controller's watchdogs and command ages count device ticks; the ticks
+//! are paced by the wall clock (sleeping to each period's start). A thread
+//! that falls more than 50 ms behind (a loaded machine) does not burst to
+//! catch up: it counts a late tick ([`EmulatorStats::late`]) and goes on
+//! from there, as a device whose clock paused. Nothing it sends ever
+//! blocks the tick: frames go out without waiting; when the host does not
+//! read and 64 KiB are pending, whole frames are dropped and counted, as
+//! the board's transmit queue does. With no peer on the slave, output is
+//! discarded.
+
+use std::collections::VecDeque;
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use delta_controller::session::{Port, Session, SessionStats};
+use delta_controller::Config;
+use delta_proto::BoardId;
+use delta_sim::NoUser;
+
+use super::pty::PtyPort;
+use crate::error::{HostError, LinkError};
+use crate::params::Params;
+
+/// Bytes that may wait for the host before frames are dropped.
+const PENDING_CAP: usize = 64 * 1024;
+
+/// What the emulated device does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EmulatorOptions {
+    /// `State` and `Telemetry` every this many ticks (1: every tick, the
+    /// board on USB; 20: the board on its UART).
+    pub telemetry_every: u32,
+}
+
+impl Default for EmulatorOptions {
+    fn default() -> Self {
+        Self { telemetry_every: 1 }
+    }
+}
+
+/// Counters of an [`Emulator`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EmulatorStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Times the thread fell more than 50 ms behind the wall clock.
+    pub late: u64,
+    /// Frames dropped because the host did not read.
+    pub dropped_frames: u64,
+    /// Bytes sent to the host.
+    pub sent_bytes: u64,
+    /// Bytes received from the host.
+    pub received_bytes: u64,
+    /// The protocol session's counters.
+    pub session: SessionStats,
+}
+
+/// The running device (see the module documentation). Stopped on
+/// [`Emulator::stop`] or drop.
+#[derive(Debug)]
+pub struct Emulator {
+    path: PathBuf,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Result<EmulatorStats, HostError>>>,
+}
+
+/// Outgoing bytes of one tick, then written without blocking.
+struct Outbox {
+    pending: VecDeque<u8>,
+    peer: bool,
+    dropped_frames: u64,
+}
+
+impl Port for Outbox {
+    fn send(&mut self, bytes: &[u8]) {
+        if !self.peer {
+            return;
+        }
+        if self.pending.len() + bytes.len() > PENDING_CAP {
+            self.dropped_frames += 1;
+            return;
+        }
+        self.pending.extend(bytes);
+    }
+}
+
+impl Outbox {
+    /// Writes what the pty takes now; returns the bytes written.
+    fn flush(&mut self, port: &mut PtyPort) -> io::Result<u64> {
+        let mut written = 0u64;
+        while !self.pending.is_empty() {
+            let (head, _) = self.pending.as_slices();
+            match port.write(head) {
+                Ok(0) => break,
+                Ok(n) => {
+                    self.pending.drain(..n);
+                    written += n as u64;
+                }
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                // The peer closed the slave meanwhile: nobody to send to.
+                Err(e) if e.raw_os_error() == Some(nix::libc::EIO) => {
+                    self.pending.clear();
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(written)
+    }
+}
+
+impl Emulator {
+    /// Creates the pseudo-terminal and starts the device.
+    pub fn start(options: EmulatorOptions) -> Result<Self, HostError> {
+        let mut session = Session::new(Config::default(), BoardId::Emulator)?;
+        session.set_telemetry_every(options.telemetry_every);
+        let rate_hz = f64::from(session.app().config().tick_rate_hz);
+        let plant = crate::run::power_up_sim(crate::run::sim_config(&Params::default(), rate_hz, 1))?;
+        let mut port = PtyPort::open()?;
+        port.set_nonblocking()?;
+        port.set_read_timeout(Duration::ZERO);
+        let path = port.path().to_path_buf();
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let thread = std::thread::Builder::new()
+            .name("delta emulator".into())
+            .spawn(move || run(session, plant, port, &flag))
+            .map_err(|e| HostError::input(format!("cannot start the emulator thread: {e}")))?;
+        Ok(Self {
+            path,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// The slave side to open, `/dev/pts/N`.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The device spec applications open it with, `serial:/dev/pts/N`.
+    pub fn spec(&self) -> String {
+        format!("serial:{}", self.path.display())
+    }
+
+    /// True while the device runs (false once it failed).
+    pub fn is_running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+
+    /// Stops the device; its counters, or what stopped it.
+    pub fn stop(mut self) -> Result<EmulatorStats, HostError> {
+        self.halt()
+    }
+
+    fn halt(&mut self) -> Result<EmulatorStats, HostError> {
+        self.stop.store(true, Ordering::Release);
+        match self.thread.take() {
+            Some(t) => t
+                .join()
+                .unwrap_or_else(|_| Err(HostError::input("the emulator thread panicked"))),
+            None => Ok(EmulatorStats::default()),
+        }
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.halt();
+    }
+}
+
+fn run(
+    mut session: Session,
+    mut plant: delta_sim::PlantSim,
+    mut port: PtyPort,
+    stop: &AtomicBool,
+) -> Result<EmulatorStats, HostError> {
+    let link = format!("emulator:{}", port.path().display());
+    let io_err = |source: io::Error| {
+        HostError::Link(LinkError::Io {
+            link: link.clone(),
+            source,
+        })
+    };
+    let period_us = session.app().config().period_us();
+    let period = Duration::from_micros(period_us);
+    let mut stats = EmulatorStats::default();
+    let mut out = Outbox {
+        pending: VecDeque::new(),
+        peer: false,
+        dropped_frames: 0,
+    };
+    let mut next = Instant::now();
+    let mut buf = [0u8; 1024];
+    while !stop.load(Ordering::Acquire) {
+        out.peer = port.has_peer();
+        // What the host sent since the last tick.
+        if out.peer {
+            loop {
+                match port.read(&mut buf) {
+                    Ok(0) => break,
+                    Ok(n) => {
+                        stats.received_bytes += n as u64;
+                        for &b in &buf[..n] {
+                            let _ = session.feed(b, &mut out);
+                        }
+                    }
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                        ) =>
+                    {
+                        break
+                    }
+                    // The peer closed the slave meanwhile.
+                    Err(e) if e.raw_os_error() == Some(nix::libc::EIO) => break,
+                    Err(e) => return Err(io_err(e)),
+                }
+            }
+        } else {
+            out.pending.clear();
+        }
+        let frame = plant.sensors();
+        let actuation = session.tick_free(stats.ticks * period_us, &frame, &mut out);
+        plant.step(&actuation, &mut NoUser)?;
+        stats.ticks += 1;
+        stats.sent_bytes += out.flush(&mut port).map_err(io_err)?;
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else if now - next > Duration::from_millis(50) {
+            stats.late += 1;
+            next = now;
+        }
+    }
+    stats.dropped_frames = out.dropped_frames;
+    stats.session = session.stats();
+    Ok(stats)
+}
