@@ -119,6 +119,7 @@ fn emulate(args: &cli::EmulateArgs) -> Result<Report, HostError> {
     };
     let emulator = link::emulator::Emulator::start(link::emulator::EmulatorOptions {
         telemetry_every: args.telemetry_every,
+        lenient_link_ms: None,
     })?;
     let spec = emulator.spec();
     eprintln!(

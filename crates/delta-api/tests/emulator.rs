@@ -94,7 +94,11 @@ fn the_api_drives_a_free_running_device() {
 /// counts device ticks, not samples.
 #[test]
 fn decimated_telemetry_counts_device_ticks() {
-    let emulator = Emulator::start(EmulatorOptions { telemetry_every: 20 }).unwrap();
+    let emulator = Emulator::start(EmulatorOptions {
+        telemetry_every: 20,
+        ..EmulatorOptions::default()
+    })
+    .unwrap();
     let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
     generous_deadlines(&dev);
     dev.calibrate().unwrap();

@@ -490,3 +490,88 @@ impl Session {
         }
     }
 }
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use delta_proto::{encode_host, Command, DeviceDecoder, SensorFrame};
+
+    /// What the session sent, decoded.
+    #[derive(Default)]
+    struct Wire(std::vec::Vec<u8>);
+
+    impl Port for Wire {
+        fn send(&mut self, bytes: &[u8]) {
+            self.0.extend_from_slice(bytes);
+        }
+    }
+
+    impl Wire {
+        fn take(&mut self) -> std::vec::Vec<DeviceMsg> {
+            let mut decoder = DeviceDecoder::<MAX_FRAME>::new();
+            let msgs = self
+                .0
+                .iter()
+                .filter_map(|&b| decoder.feed(b))
+                .map(|m| m.expect("a frame the session sent decodes"))
+                .collect();
+            self.0.clear();
+            msgs
+        }
+    }
+
+    fn send(session: &mut Session, msg: &HostMsg, wire: &mut Wire) {
+        let mut buf = [0u8; MAX_FRAME];
+        for &b in encode_host(msg, &mut buf).unwrap() {
+            session.feed(b, wire);
+        }
+    }
+
+    #[test]
+    fn a_free_running_session_streams_its_ticks_and_ignores_lockstep_frames() {
+        let mut session = Session::new(Config::default(), BoardId::Emulator).unwrap();
+        session.set_telemetry_every(3);
+        let mut wire = Wire::default();
+        let frame = SensorFrame::default();
+        let period = session.app().config().period_us();
+        let mut telemetry = std::vec::Vec::new();
+        for k in 0..9u64 {
+            session.tick_free(k * period, &frame, &mut wire);
+            for m in wire.take() {
+                match m {
+                    DeviceMsg::Telemetry(t) => telemetry.push(t.seq),
+                    other => panic!("Boot, not an application mode: only telemetry, got {other:?}"),
+                }
+            }
+        }
+        assert_eq!(telemetry.len(), 3, "every 3rd tick: {telemetry:?}");
+        assert_eq!(telemetry[1] - telemetry[0], 3);
+        // Lockstep frames do not tick a free-running device; commands are
+        // still acknowledged.
+        send(&mut session, &HostMsg::Sensors { seq: 50, frame }, &mut wire);
+        send(&mut session, &HostMsg::Exit, &mut wire);
+        assert!(wire.take().is_empty());
+        assert_eq!(session.stats().ignored, 2);
+        assert_eq!(session.stats().ticks, 9);
+        send(
+            &mut session,
+            &HostMsg::Command {
+                seq: 1,
+                command: Command::EmergencyStop,
+            },
+            &mut wire,
+        );
+        assert!(matches!(wire.take()[..], [DeviceMsg::Applied { seq: 1, .. }]));
+        // The fault is reported once, when the controller enters it.
+        let mut faults = 0;
+        for k in 9..30u64 {
+            session.tick_free(k * period, &frame, &mut wire);
+            faults += wire
+                .take()
+                .iter()
+                .filter(|m| matches!(m, DeviceMsg::Fault { .. }))
+                .count();
+        }
+        assert_eq!(faults, 1);
+    }
+}

@@ -52,12 +52,12 @@ fn compile(compiler: &str, source: &str, out: &Path, extra: &[&str]) {
     assert!(status.success(), "{compiler} {source} failed");
 }
 
-/// Runs `exe` (generous deadline: the simulator homes first), returns its
-/// output; fails on a non-zero exit.
-fn run(exe: &Path) -> String {
+/// Runs `exe` against the device `link` (generous deadline: the device
+/// homes first), returns its output; fails on a non-zero exit.
+fn run(exe: &Path, link: &str) -> String {
     let mut child = Command::new(exe)
         .arg(radius_m())
-        .env("DELTA_HAPTICS_LINK", "sim")
+        .env("DELTA_HAPTICS_LINK", link)
         // cargo's LD_LIBRARY_PATH would win over the rpath and could load
         // another build of libdhd.so (target/debug/, unoptimised).
         .env_remove("LD_LIBRARY_PATH")
@@ -115,8 +115,45 @@ fn c_and_cpp_programs_run_the_gravity_and_spring_loops() {
         &["-std=c++11", "-Wall", "-Wextra", "-Werror"],
     );
     for exe in [&c, &cpp] {
-        let out = run(exe);
+        let out = run(exe, "sim");
         assert!(out.contains("gravity:") && out.contains("spring:"), "{out}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The same C program, unchanged, against a free-running device: the
+/// emulated board (`host-sim emulate`) on a pseudo-terminal, opened as
+/// `DELTA_HAPTICS_LINK=serial:/dev/pts/N` like a board on `/dev/ttyACM0`.
+/// The device runs on its own clock, so its link deadlines are lenient
+/// (1 s instead of 10 ms): a loaded machine may delay the program's loop,
+/// and the program cannot set them (the SDK has no such call).
+#[test]
+fn the_c_program_runs_unchanged_against_a_free_running_device() {
+    use host_sim::link::emulator::{Emulator, EmulatorOptions};
+    let dir = std::env::temp_dir().join(format!("delta-dhd-streaming-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = dir.join("dhd_loop_c");
+    compile(
+        "cc",
+        "dhd_loop.c",
+        &c,
+        &[
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-D_POSIX_C_SOURCE=199309L",
+        ],
+    );
+    let emulator = Emulator::start(EmulatorOptions {
+        lenient_link_ms: Some(1000),
+        ..EmulatorOptions::default()
+    })
+    .unwrap();
+    let out = run(&c, &emulator.spec());
+    assert!(out.contains("device delta-haptics"), "{out}");
+    let stats = emulator.stop().unwrap();
+    println!("emulator: {stats:?}");
+    assert_eq!(stats.session.link_errors, 0, "{stats:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

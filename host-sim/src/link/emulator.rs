@@ -50,11 +50,19 @@ pub struct EmulatorOptions {
     /// `State` and `Telemetry` every this many ticks (1: every tick, the
     /// board on USB; 20: the board on its UART).
     pub telemetry_every: u32,
+    /// When set, the streaming watchdog and the force commands' maximum
+    /// age are this many ms instead of 10 (≤ 1000): for tests on a loaded
+    /// machine whose host loop may lag the device's clock, running
+    /// unchanged applications that cannot set these parameters.
+    pub lenient_link_ms: Option<u32>,
 }
 
 impl Default for EmulatorOptions {
     fn default() -> Self {
-        Self { telemetry_every: 1 }
+        Self {
+            telemetry_every: 1,
+            lenient_link_ms: None,
+        }
     }
 }
 
@@ -132,7 +140,12 @@ impl Outbox {
 impl Emulator {
     /// Creates the pseudo-terminal and starts the device.
     pub fn start(options: EmulatorOptions) -> Result<Self, HostError> {
-        let mut session = Session::new(Config::default(), BoardId::Emulator)?;
+        let mut config = Config::default();
+        if let Some(ms) = options.lenient_link_ms {
+            config.streaming_watchdog_timeout_ms = ms;
+            config.force_command.max_age_ms = ms as f32;
+        }
+        let mut session = Session::new(config, BoardId::Emulator)?;
         session.set_telemetry_every(options.telemetry_every);
         let rate_hz = f64::from(session.app().config().tick_rate_hz);
         let plant = crate::run::power_up_sim(crate::run::sim_config(&Params::default(), rate_hz, 1))?;
