@@ -1,6 +1,6 @@
 //! The host API: the cost of its calls (criterion), the host → device →
-//! host round-trip latency of a force command on the in-process, pty and
-//! QEMU links, the rate each link sustains, and the loop frequency an
+//! host round-trip latency of a force command on the in-process, pty,
+//! QEMU and streaming (emulated board) links, the rate each link sustains, and the loop frequency an
 //! application loop achieves (measured sections, medians; CPU time next
 //! to wall time).
 //!
@@ -23,6 +23,21 @@
 //!   | QEMU over TCP (before: Nagle) | 51.9 / 108 ms | 18 | 18 Hz | 16.5 / 0.23 s |
 //!   | QEMU over a pty | 5.0-17.7 / 19-73 ms | 44-95 | 44-95 Hz | 3.2-6.8 / 0.2-0.3 s |
 //!
+//! - 2026-12-16, later (a quieter machine; same command, one run): calls
+//!   `status()` 27 ns; links:
+//!
+//!   | link | round trip median / p99 | device ticks/s | app loop | wall / CPU |
+//!   |---|---|---|---|---|
+//!   | in-process, real time | 0.009 / 0.018 ms | 1000 | 1000 Hz | 2.00 / 0.08 s |
+//!   | QEMU over TCP | 3.38 / 4.87 ms | 298 | 298 Hz | 1.01 / 0.04 s |
+//!   | QEMU over a pty | 3.16 / 4.37 ms | 348 | 348 Hz | 0.86 / 0.03 s |
+//!   | emulated board, streaming over a pty | 0.98 / 1.09 ms | 1000 | 997 Hz | 2.00 / 0.15 s |
+//!
+//!   The streaming round trip is one device tick: a force command reaches
+//!   the device during a tick and is echoed in the next tick's `State`. The
+//!   emulator ran 4107 ticks with none late, no frame dropped and no link
+//!   error; its CPU time (the plant) is in the process's 0.15 s.
+//!
 //!   The in-process link is CPU-bound here (the plant's 50 RK4 steps per
 //!   tick on a starved core: 1.1 s of CPU for 2000 ticks); its round trip is
 //!   the wait for the next tick. The QEMU links are bound by QEMU (a
@@ -37,6 +52,7 @@ use criterion::{black_box, Criterion};
 use delta_api::backend::Wire;
 use delta_api::{ApiError, Backend, Device, LockstepBackend, Mode, SimBackend, SimUser};
 use host_sim::client::{Client, ClientOptions};
+use host_sim::link::emulator::{Emulator, EmulatorOptions};
 use host_sim::link::pty::PtyPort;
 use host_sim::link::qemu::{locate_or_build_firmware, qemu_command, QemuLink, QemuOptions};
 
@@ -147,6 +163,21 @@ fn links() {
         qemu_pty().and_then(|b| Device::with_backend(Box::new(b), false)),
         300,
     );
+    // A free-running device: the emulated board streaming over a pty (its
+    // default deadlines: a 10 ms streaming watchdog).
+    match Emulator::start(EmulatorOptions::default()) {
+        Ok(emulator) => {
+            run("emulated board (stream)", Device::open(&emulator.spec()), 2000);
+            match emulator.stop() {
+                Ok(s) => println!(
+                    "{:<26} {} ticks, {} late, {} frames dropped, {} link errors",
+                    "", s.ticks, s.late, s.dropped_frames, s.session.link_errors
+                ),
+                Err(e) => println!("emulator: {e}"),
+            }
+        }
+        Err(e) => println!("emulated board not measured: {e}"),
+    }
 }
 
 fn main() {
