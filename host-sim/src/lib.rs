@@ -84,7 +84,7 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
         Command::Device(a) => device::run(a, cli.json),
         Command::Design(a) => design_cmd::run(&params, a, !cli.json),
         Command::View(a) => Ok(view::run(&params, a, cli.json)?),
-        Command::Emulate(a) => emulate(a),
+        Command::Emulate(a) => emulate(a, cli.json),
         Command::Faults(a) => {
             let options = faults::matrix::MatrixOptions {
                 strategies: a.strategies.clone(),
@@ -105,9 +105,10 @@ pub fn execute(cli: &Cli) -> Result<Report, HostError> {
 }
 
 /// `host-sim emulate`: starts the [`link::emulator::Emulator`], prints the
-/// port to open (stdout, at once) and runs until `--duration` or an
+/// port to open (stdout, at once: `serial:/dev/pts/N`, or with `--json` the
+/// line `{"link": "serial:/dev/pts/N"}`) and runs until `--duration` or an
 /// interrupt; reports the device's counters.
-fn emulate(args: &cli::EmulateArgs) -> Result<Report, HostError> {
+fn emulate(args: &cli::EmulateArgs, json_out: bool) -> Result<Report, HostError> {
     use std::io::Write as _;
     let duration = match args.duration {
         Some(d) if !(d.is_finite() && d > 0.0 && d < 1e7) => {
@@ -130,7 +131,11 @@ fn emulate(args: &cli::EmulateArgs) -> Result<Report, HostError> {
             None => "Ctrl-C stops it".into(),
         }
     );
-    println!("{spec}");
+    if json_out {
+        println!("{}", serde_json::json!({ "link": spec }));
+    } else {
+        println!("{spec}");
+    }
     let _ = std::io::stdout().flush();
     let start = std::time::Instant::now();
     while duration.map_or(true, |d| start.elapsed() < d) && emulator.is_running() {
@@ -138,6 +143,7 @@ fn emulate(args: &cli::EmulateArgs) -> Result<Report, HostError> {
     }
     let stats = emulator.stop()?;
     let json = serde_json::json!({
+        "link": spec,
         "ticks": stats.ticks,
         "late": stats.late,
         "dropped_frames": stats.dropped_frames,

@@ -146,3 +146,43 @@ fn params_file_overrides_and_rejects_unknown_keys() {
     assert_eq!(missing.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn emulate_prints_its_port_then_its_counters() {
+    let out = host_sim(&["emulate", "--duration", "0.3", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    let link = lines[0]["link"].as_str().unwrap();
+    assert!(link.starts_with("serial:/dev/pts/"), "{link}");
+    assert_eq!(lines[1]["link"], lines[0]["link"]);
+    for key in [
+        "ticks",
+        "late",
+        "dropped_frames",
+        "sent_bytes",
+        "received_bytes",
+        "commands_applied",
+        "commands_refused",
+        "link_errors",
+        "hellos",
+    ] {
+        assert!(lines[1][key].is_u64(), "{key}: {}", lines[1]);
+    }
+    assert!(lines[1]["ticks"].as_u64().unwrap() > 0);
+    // Nobody opened the port: nothing was sent.
+    assert_eq!(lines[1]["sent_bytes"], 0);
+    for bad in [
+        &["emulate", "--duration", "-1"][..],
+        &["emulate", "--telemetry-every", "0"][..],
+    ] {
+        let out = host_sim(bad);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}

@@ -23,20 +23,24 @@
 //!   | QEMU over TCP (before: Nagle) | 51.9 / 108 ms | 18 | 18 Hz | 16.5 / 0.23 s |
 //!   | QEMU over a pty | 5.0-17.7 / 19-73 ms | 44-95 | 44-95 Hz | 3.2-6.8 / 0.2-0.3 s |
 //!
-//! - 2026-12-16, later (a quieter machine; same command, one run): calls
-//!   `status()` 27 ns; links:
+//! - 2026-12-16, later (a quieter machine; same command, one run), with
+//!   the round trip measured from the application's `set_force` (before,
+//!   from the I/O thread's send, which hid the wait for the next tick):
+//!   calls `status()` 27 ns; links:
 //!
 //!   | link | round trip median / p99 | device ticks/s | app loop | wall / CPU |
 //!   |---|---|---|---|---|
-//!   | in-process, real time | 0.009 / 0.018 ms | 1000 | 1000 Hz | 2.00 / 0.08 s |
-//!   | QEMU over TCP | 3.38 / 4.87 ms | 298 | 298 Hz | 1.01 / 0.04 s |
-//!   | QEMU over a pty | 3.16 / 4.37 ms | 348 | 348 Hz | 0.86 / 0.03 s |
-//!   | emulated board, streaming over a pty | 0.98 / 1.09 ms | 1000 | 997 Hz | 2.00 / 0.15 s |
+//!   | in-process, real time | 1.00 / 1.24 ms | 1000 | 1000 Hz | 2.00 / 0.08 s |
+//!   | in-process, free-running | 0.005 / 0.006 ms | 182 910 | 100 783 Hz | 0.01 / 0.01 s |
+//!   | QEMU over TCP | 5.72 / 9.27 ms | 290 | 290 Hz | 1.04 / 0.06 s |
+//!   | QEMU over a pty | 3.52 / 8.31 ms | 371 | 367 Hz | 0.81 / 0.04 s |
+//!   | emulated board, streaming over a pty | 1.00 / 2.03 ms | 1001 | 999 Hz | 2.00 / 0.17 s |
 //!
-//!   The streaming round trip is one device tick: a force command reaches
-//!   the device during a tick and is echoed in the next tick's `State`. The
-//!   emulator ran 4107 ticks with none late, no frame dropped and no link
-//!   error; its CPU time (the plant) is in the process's 0.15 s.
+//!   The streaming round trip is the wait for the device's next tick plus
+//!   the pty: a force command set during one tick is rendered by the next
+//!   and echoed in its `State`. The emulator ran 4105 ticks with none late,
+//!   no frame dropped and no link error; its CPU time (the plant) is in the
+//!   process's 0.17 s.
 //!
 //!   The in-process link is CPU-bound here (the plant's 50 RK4 steps per
 //!   tick on a starved core: 1.1 s of CPU for 2000 ticks); its round trip is

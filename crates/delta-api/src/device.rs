@@ -656,16 +656,18 @@ fn io_thread(
         let (force, scene) = {
             let mut g = shared.lock();
             let last = g.sample.map(|s| s.state);
+            // (force, when the application set it).
             let mut force = None;
             if let (Some(m), Some(s)) = (&g.moving, last) {
                 let (f, done) = move_force(m, ticks, &s, period_s);
-                force = Some(f);
+                force = Some((f, Instant::now()));
                 if done {
                     g.moving = None;
                 }
             } else if g.force_dirty {
                 g.force_dirty = false;
-                force = Some(g.force);
+                let set_at = g.force_sets.back().copied().unwrap_or_else(Instant::now);
+                force = Some((g.force, set_at));
             }
             let scene = match &g.scene {
                 Some((gen, objects)) if *gen != uploaded => Some((*gen, objects.clone())),
@@ -673,13 +675,13 @@ fn io_thread(
             };
             (force, scene)
         };
-        if let Some(f) = force {
+        if let Some((f, set_at)) = force {
             seq = seq.wrapping_add(1).max(1);
             backend.force_command(seq, f)?;
             if sent.len() == 64 {
                 sent.pop_front();
             }
-            sent.push_back((seq, Instant::now()));
+            sent.push_back((seq, set_at));
         }
         if let Some((gen, objects)) = scene {
             uploaded = gen;
