@@ -54,7 +54,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{black_box, Criterion};
 use delta_api::backend::Wire;
-use delta_api::{ApiError, Backend, Device, LockstepBackend, Mode, SimBackend, SimUser};
+use delta_api::{ApiError, Backend, Device, LinkBackend, Mode, SimBackend, SimUser};
 use host_sim::client::{Client, ClientOptions};
 use host_sim::link::emulator::{Emulator, EmulatorOptions};
 use host_sim::link::pty::PtyPort;
@@ -104,7 +104,7 @@ impl Wire for QemuPty {
     }
 }
 
-fn qemu_pty() -> Result<LockstepBackend<QemuPty>, ApiError> {
+fn qemu_pty() -> Result<LinkBackend<QemuPty>, ApiError> {
     let elf = locate_or_build_firmware()?;
     let port = PtyPort::open()?;
     let path = port.path().display().to_string();
@@ -112,7 +112,7 @@ fn qemu_pty() -> Result<LockstepBackend<QemuPty>, ApiError> {
         .spawn()
         .map_err(|e| ApiError::Input(format!("cannot start qemu: {e}")))?;
     let client = Client::connect(port, ClientOptions::default(), &format!("pty:{path}"))?;
-    LockstepBackend::from_wire(QemuPty { client, child }, "pty")
+    LinkBackend::lockstep(QemuPty { client, child }, "pty")
 }
 
 /// Runs a spring loop for `ticks` device ticks; prints the round trip,
@@ -158,7 +158,7 @@ fn links() {
         "qemu over TCP",
         QemuLink::start(&QemuOptions::default())
             .map_err(ApiError::from)
-            .and_then(|l: QemuLink<TcpStream>| LockstepBackend::from_wire(l, "qemu"))
+            .and_then(|l: QemuLink<TcpStream>| LinkBackend::lockstep(l, "qemu"))
             .and_then(|b| Device::with_backend(Box::new(b) as Box<dyn Backend>, false)),
         300,
     );

@@ -1,8 +1,8 @@
 //! The backends the I/O thread drives, one tick at a time: the controller
-//! app in-process ([`SimBackend`]), over a protocol link in lockstep with
-//! the plant simulator on the host ([`LockstepBackend`], QEMU or a serial
-//! port), or a free-running device that streams its ticks
-//! ([`StreamingBackend`]: the board, `host-sim emulate`). The simulated
+//! app in-process ([`SimBackend`]), or a device on a protocol link
+//! ([`LinkBackend`]): in lockstep with the plant simulator on the host
+//! (QEMU, or its firmware on a serial port), or free-running, streaming its
+//! ticks (the board, `host-sim emulate`). The simulated
 //! plant is the same `delta_sim::PlantSim` everywhere, powered up with the
 //! arms on their upper stops (the device must home).
 
@@ -270,7 +270,7 @@ impl States {
     }
 }
 
-/// A protocol link whose client the lockstep backend drives.
+/// A protocol link whose client a [`LinkBackend`] drives.
 pub trait Wire: Send {
     /// The stream type.
     type S: host_sim::client::Transport;
@@ -310,34 +310,6 @@ impl Wire for Client<serial::Port> {
     }
 }
 
-/// Processor in the loop: the plant on the host, the controller on the
-/// other side of the link, one `Sensors` → `Actuation` + `State` +
-/// `Telemetry` exchange per tick.
-pub struct LockstepBackend<W: Wire> {
-    wire: W,
-    plant: PlantSim,
-    tick: u64,
-    info: LinkInfo,
-    states: States,
-}
-
-impl<W: Wire> std::fmt::Debug for LockstepBackend<W> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LockstepBackend")
-            .field("link", &self.info.name)
-            .field("tick", &self.tick)
-            .finish_non_exhaustive()
-    }
-}
-
-impl LockstepBackend<QemuLink<TcpStream>> {
-    /// Starts QEMU with the firmware (built first when missing or stale).
-    pub fn qemu() -> Result<Self, ApiError> {
-        let link = QemuLink::start(&QemuOptions::default())?;
-        Self::from_wire(link, "qemu")
-    }
-}
-
 /// Opens the serial port and the session: the backend the device's board
 /// calls for (lockstep for QEMU on a pty, streaming for a free-running
 /// board or the emulator), and whether it paces itself.
@@ -348,98 +320,13 @@ pub fn serial(spec: &serial::SerialSpec) -> Result<(Box<dyn Backend>, bool), Api
     };
     let client = serial::open(spec, options)?;
     let name = format!("serial:{}", spec.path);
-    Ok(if client.info().board.is_free_running() {
-        (Box::new(StreamingBackend::from_wire(client, &name)?), true)
+    let free_running = client.info().board.is_free_running();
+    let backend = if free_running {
+        LinkBackend::streaming(client, &name)?
     } else {
-        (Box::new(LockstepBackend::from_wire(client, &name)?), false)
-    })
-}
-
-/// The handshake's facts of `wire`; refuses a device older than protocol
-/// 1.2.
-fn link_info<W: Wire>(wire: &mut W, name: &str) -> Result<LinkInfo, ApiError> {
-    let client = wire.client()?;
-    let d = client.info();
-    if d.protocol_version.minor < 2 {
-        return Err(ApiError::Protocol {
-            device: d.protocol_version,
-        });
-    }
-    Ok(LinkInfo {
-        name: name.to_owned(),
-        board: d.board,
-        protocol_version: d.protocol_version,
-        firmware_version: d.firmware_version,
-        period_us: client.period_us(),
-    })
-}
-
-impl<W: Wire> LockstepBackend<W> {
-    /// The backend on an open `wire` (its handshake done) named `name`;
-    /// refuses a device older than protocol 1.2.
-    pub fn from_wire(mut wire: W, name: &str) -> Result<Self, ApiError> {
-        let info = link_info(&mut wire, name)?;
-        Ok(Self {
-            wire,
-            plant: plant()?,
-            tick: 0,
-            info,
-            states: States::new(),
-        })
-    }
-
-    /// The link's counters (retransmissions, timeouts, …).
-    pub fn link_stats(&self) -> Option<host_sim::client::LinkStats> {
-        self.wire.client_ref().map(Client::stats)
-    }
-}
-
-impl<W: Wire> Backend for LockstepBackend<W> {
-    fn command(&mut self, command: Command) -> Result<(), ApiError> {
-        Ok(self.wire.client()?.command(command)?)
-    }
-
-    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError> {
-        Ok(self.wire.client()?.force_command(seq, force_n)?)
-    }
-
-    fn upload_scene(
-        &mut self,
-        generation: u32,
-        objects: &[Object<f32>],
-    ) -> Result<Result<(), SceneRefusal>, ApiError> {
-        Ok(self.wire.client()?.upload_scene(generation, objects)?)
-    }
-
-    fn specs(&mut self) -> Result<Specs, ApiError> {
-        Ok(self.wire.client()?.specs()?)
-    }
-
-    fn tick(&mut self) -> Result<TickOut, ApiError> {
-        let frame = self.plant.sensors();
-        let seq = u32::try_from(self.tick).map_err(|_| ApiError::Input("session too long".into()))?;
-        let client = self.wire.client()?;
-        let reply = client.exchange(seq, &frame)?;
-        let t = reply.telemetry;
-        let state = self.states.state(&t, client.last_state());
-        self.plant
-            .step(&reply.actuation, &mut NoUser)
-            .map_err(HostError::from)?;
-        self.tick += 1;
-        Ok(TickOut {
-            state,
-            telemetry: t,
-            advanced: 1,
-        })
-    }
-
-    fn info(&self) -> LinkInfo {
-        self.info.clone()
-    }
-
-    fn finish(&mut self) -> Result<(), ApiError> {
-        self.wire.finish()
-    }
+        LinkBackend::lockstep(client, &name)?
+    };
+    Ok((Box::new(backend), free_running))
 }
 
 /// How long a streaming device may stay silent before the link counts as
@@ -450,39 +337,93 @@ const TELEMETRY_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
 /// was sent: the device's watchdog in the application modes is 10 ms.
 const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_millis(4);
 
-/// A free-running device ([`BoardId::is_free_running`]: the board over USB
-/// or its UART, the emulator): it ticks on its own clock and streams
-/// `Telemetry` (and `State` in the application modes); [`Backend::tick`]
-/// waits for the next telemetry, keeping the device's link watchdog fed
-/// with heartbeats whenever nothing else went out for [`HEARTBEAT_PERIOD`].
-/// Nothing is simulated on the host.
-pub struct StreamingBackend<W: Wire> {
+/// How the device on a link ticks.
+enum Clocking {
+    /// Processor in the loop: the plant on the host, one `Sensors` →
+    /// `Actuation` + `State` + `Telemetry` exchange per tick.
+    Lockstep { plant: Box<PlantSim>, tick: u64 },
+    /// A free-running device ([`BoardId::is_free_running`]: the board over
+    /// USB or its UART, the emulator) on its own clock, streaming
+    /// `Telemetry` (and `State` in the application modes); nothing is
+    /// simulated on the host.
+    Streaming { last_seq: Option<u32> },
+}
+
+/// A device on a protocol link: lockstep ([`LinkBackend::lockstep`]: the
+/// firmware in QEMU, the plant on the host) or streaming
+/// ([`LinkBackend::streaming`]: a device that ticks on its own clock;
+/// [`Backend::tick`] waits for its next telemetry and keeps its link
+/// watchdog fed with a heartbeat whenever nothing else went out for
+/// [`HEARTBEAT_PERIOD`]). Commands, scenes and the specifications record
+/// are acknowledged the same way on both.
+pub struct LinkBackend<W: Wire> {
     wire: W,
     info: LinkInfo,
     states: States,
-    last_seq: Option<u32>,
+    clocking: Clocking,
+    /// A frame went to the device since the last heartbeat check.
     sent: bool,
 }
 
-impl<W: Wire> std::fmt::Debug for StreamingBackend<W> {
+impl<W: Wire> std::fmt::Debug for LinkBackend<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StreamingBackend")
+        let mode = match self.clocking {
+            Clocking::Lockstep { .. } => "lockstep",
+            Clocking::Streaming { .. } => "streaming",
+        };
+        f.debug_struct("LinkBackend")
             .field("link", &self.info.name)
-            .field("last_seq", &self.last_seq)
+            .field("clocking", &mode)
             .finish_non_exhaustive()
     }
 }
 
-impl<W: Wire> StreamingBackend<W> {
-    /// The backend on an open `wire` (its handshake done) named `name`;
-    /// refuses a device older than protocol 1.2.
-    pub fn from_wire(mut wire: W, name: &str) -> Result<Self, ApiError> {
-        let info = link_info(&mut wire, name)?;
+impl LinkBackend<QemuLink<TcpStream>> {
+    /// Starts QEMU with the firmware (built first when missing or stale).
+    pub fn qemu() -> Result<Self, ApiError> {
+        let link = QemuLink::start(&QemuOptions::default())?;
+        Self::lockstep(link, "qemu")
+    }
+}
+
+impl<W: Wire> LinkBackend<W> {
+    /// Processor in the loop on an open `wire` (its handshake done) named
+    /// `name`, with the plant simulator on the host; refuses a device
+    /// older than protocol 1.2.
+    pub fn lockstep(wire: W, name: &str) -> Result<Self, ApiError> {
+        let clocking = Clocking::Lockstep {
+            plant: Box::new(plant()?),
+            tick: 0,
+        };
+        Self::new(wire, name, clocking)
+    }
+
+    /// A free-running device on an open `wire` named `name`; refuses a
+    /// device older than protocol 1.2.
+    pub fn streaming(wire: W, name: &str) -> Result<Self, ApiError> {
+        Self::new(wire, name, Clocking::Streaming { last_seq: None })
+    }
+
+    fn new(mut wire: W, name: &str, clocking: Clocking) -> Result<Self, ApiError> {
+        let client = wire.client()?;
+        let d = client.info();
+        if d.protocol_version.minor < 2 {
+            return Err(ApiError::Protocol {
+                device: d.protocol_version,
+            });
+        }
+        let info = LinkInfo {
+            name: name.to_owned(),
+            board: d.board,
+            protocol_version: d.protocol_version,
+            firmware_version: d.firmware_version,
+            period_us: client.period_us(),
+        };
         Ok(Self {
             wire,
             info,
             states: States::new(),
-            last_seq: None,
+            clocking,
             sent: false,
         })
     }
@@ -491,17 +432,21 @@ impl<W: Wire> StreamingBackend<W> {
     pub fn link_stats(&self) -> Option<host_sim::client::LinkStats> {
         self.wire.client_ref().map(Client::stats)
     }
+
+    /// The client, noting that a frame goes out.
+    fn sending(&mut self) -> Result<&mut Client<W::S>, ApiError> {
+        self.sent = true;
+        self.wire.client()
+    }
 }
 
-impl<W: Wire> Backend for StreamingBackend<W> {
+impl<W: Wire> Backend for LinkBackend<W> {
     fn command(&mut self, command: Command) -> Result<(), ApiError> {
-        self.sent = true;
-        Ok(self.wire.client()?.command(command)?)
+        Ok(self.sending()?.command(command)?)
     }
 
     fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), ApiError> {
-        self.sent = true;
-        Ok(self.wire.client()?.force_command(seq, force_n)?)
+        Ok(self.sending()?.force_command(seq, force_n)?)
     }
 
     fn upload_scene(
@@ -509,43 +454,58 @@ impl<W: Wire> Backend for StreamingBackend<W> {
         generation: u32,
         objects: &[Object<f32>],
     ) -> Result<Result<(), SceneRefusal>, ApiError> {
-        self.sent = true;
-        Ok(self.wire.client()?.upload_scene(generation, objects)?)
+        Ok(self.sending()?.upload_scene(generation, objects)?)
     }
 
     fn specs(&mut self) -> Result<Specs, ApiError> {
-        self.sent = true;
-        Ok(self.wire.client()?.specs()?)
+        Ok(self.sending()?.specs()?)
     }
 
     fn tick(&mut self) -> Result<TickOut, ApiError> {
-        let deadline = std::time::Instant::now() + TELEMETRY_WAIT;
-        let t = loop {
-            let client = self.wire.client()?;
-            if !std::mem::take(&mut self.sent) {
-                client.heartbeat()?;
+        let client = self.wire.client()?;
+        match &mut self.clocking {
+            Clocking::Lockstep { plant, tick } => {
+                let frame = plant.sensors();
+                let seq = u32::try_from(*tick).map_err(|_| ApiError::Input("session too long".into()))?;
+                let reply = client.exchange(seq, &frame)?;
+                let t = reply.telemetry;
+                let state = self.states.state(&t, client.last_state());
+                plant
+                    .step(&reply.actuation, &mut NoUser)
+                    .map_err(HostError::from)?;
+                *tick += 1;
+                Ok(TickOut {
+                    state,
+                    telemetry: t,
+                    advanced: 1,
+                })
             }
-            match client.next_telemetry(HEARTBEAT_PERIOD)? {
-                Some(t) => break t,
-                None if std::time::Instant::now() >= deadline => {
-                    return Err(ApiError::Timeout {
-                        what: "telemetry from the streaming device",
-                        waited: TELEMETRY_WAIT,
-                    })
-                }
-                None => {}
+            Clocking::Streaming { last_seq } => {
+                let deadline = std::time::Instant::now() + TELEMETRY_WAIT;
+                let t = loop {
+                    if !std::mem::take(&mut self.sent) {
+                        client.heartbeat()?;
+                    }
+                    match client.next_telemetry(HEARTBEAT_PERIOD)? {
+                        Some(t) => break t,
+                        None if std::time::Instant::now() >= deadline => {
+                            return Err(ApiError::Timeout {
+                                what: "telemetry from the streaming device",
+                                waited: TELEMETRY_WAIT,
+                            })
+                        }
+                        None => {}
+                    }
+                };
+                let advanced = last_seq.map_or(1, |last| u64::from(t.seq.wrapping_sub(last)).max(1));
+                *last_seq = Some(t.seq);
+                Ok(TickOut {
+                    state: self.states.state(&t, client.last_state()),
+                    telemetry: t,
+                    advanced,
+                })
             }
-        };
-        let device_state = self.wire.client()?.last_state();
-        let advanced = self
-            .last_seq
-            .map_or(1, |last| u64::from(t.seq.wrapping_sub(last)).max(1));
-        self.last_seq = Some(t.seq);
-        Ok(TickOut {
-            state: self.states.state(&t, device_state),
-            telemetry: t,
-            advanced,
-        })
+        }
     }
 
     fn info(&self) -> LinkInfo {

@@ -16,7 +16,7 @@ use delta_proto::{
     Command, FaultCode, HapticState, Object, ParamId, SceneRefusal, Specs, StateId, Strategy, Telemetry,
 };
 
-use crate::backend::{Backend, LinkInfo, LockstepBackend, SimBackend, TickOut};
+use crate::backend::{Backend, LinkBackend, LinkInfo, SimBackend, TickOut};
 use crate::error::ApiError;
 use crate::spec::DeviceSpec;
 
@@ -181,7 +181,7 @@ impl Device {
         let spec: DeviceSpec = spec.parse()?;
         let (backend, paces_itself): (Box<dyn Backend>, bool) = match &spec {
             DeviceSpec::Sim(user) => (Box::new(SimBackend::new(*user)?), false),
-            DeviceSpec::Qemu => (Box::new(LockstepBackend::qemu()?), false),
+            DeviceSpec::Qemu => (Box::new(LinkBackend::qemu()?), false),
             DeviceSpec::Serial(s) => crate::backend::serial(s)?,
         };
         Self::with_backend(backend, !paces_itself)

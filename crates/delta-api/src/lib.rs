@@ -45,7 +45,7 @@ pub mod error;
 pub mod spec;
 pub mod wall_study;
 
-pub use backend::{Backend, LinkInfo, LockstepBackend, SimBackend, TickOut};
+pub use backend::{Backend, LinkBackend, LinkInfo, SimBackend, TickOut};
 pub use delta_proto::{HapticState, Material, Object, Shape, Specs};
 pub use device::{Device, Latency, Mode, Sample, Status, WAIT};
 pub use error::ApiError;

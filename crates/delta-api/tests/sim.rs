@@ -7,7 +7,7 @@ use delta_api::{ApiError, Device, Material, Mode, Object, Shape};
 use delta_proto::StateId;
 
 mod common;
-use common::{each_tick, offset_mm};
+use common::{offset_mm, rest_on_floor};
 
 /// Runs `step` once per new device tick for `ticks` ticks of device time;
 /// returns the application loop's iterations.
@@ -85,28 +85,10 @@ fn push_then_spring_in_force_command_mode() {
 fn local_model_floor_and_input_errors() {
     let mut dev = Device::open("sim").unwrap();
     dev.calibrate().unwrap();
-    let c = dev.specs().workspace_centre_m;
-    // A floor 2 mm above the centre: the handle is inside it and is pushed
-    // up until it rests on it.
-    let floor = Object {
-        shape: Shape::Plane {
-            point_m: [0.0, 0.0, c[2] + 0.002],
-            normal: [0.0, 0.0, 1.0],
-        },
-        material: Material {
-            stiffness_n_per_m: 800.0,
-            damping_n_s_per_m: 2.0,
-            friction: 0.0,
-        },
-    };
-    let g = dev.set_scene(&[floor]).unwrap();
-    dev.set_mode(Mode::LocalModel).unwrap();
-    dev.wait_scene(g).unwrap();
-    each_tick(&dev, 500, |_| {});
-    let z = dev.position()[2];
+    let (g, z) = rest_on_floor(&mut dev, 500);
     assert!(
-        z > f64::from(c[2]) + 0.0015,
-        "z = {z}: the floor did not lift the handle"
+        z > 0.0015,
+        "z = {z} m above the centre: the floor did not lift the handle"
     );
     assert_eq!(dev.status().scene_generation, g);
     // Errors are typed and name the input.
@@ -115,7 +97,11 @@ fn local_model_floor_and_input_errors() {
             centre_m: [0.0; 3],
             radius_m: -1.0,
         },
-        material: floor.material,
+        material: Material {
+            stiffness_n_per_m: 800.0,
+            damping_n_s_per_m: 2.0,
+            friction: 0.0,
+        },
     };
     let e = dev.set_scene(&[bad]).unwrap_err();
     assert!(

@@ -35,6 +35,15 @@ fn radius_m() -> String {
     format!("{}", s.workspace_radius_m)
 }
 
+/// The C program's compiler flags.
+const C_FLAGS: &[&str] = &[
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-D_POSIX_C_SOURCE=199309L",
+];
+
 fn compile(compiler: &str, source: &str, out: &Path, extra: &[&str]) {
     let lib = lib_dir();
     let status = Command::new(compiler)
@@ -96,18 +105,7 @@ fn c_and_cpp_programs_run_the_gravity_and_spring_loops() {
     let dir = std::env::temp_dir().join(format!("delta-dhd-programs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (c, cpp) = (dir.join("dhd_loop_c"), dir.join("dhd_loop_cpp"));
-    compile(
-        "cc",
-        "dhd_loop.c",
-        &c,
-        &[
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-D_POSIX_C_SOURCE=199309L",
-        ],
-    );
+    compile("cc", "dhd_loop.c", &c, C_FLAGS);
     compile(
         "c++",
         "dhd_loop.cpp",
@@ -133,18 +131,7 @@ fn the_c_program_runs_unchanged_against_a_free_running_device() {
     let dir = std::env::temp_dir().join(format!("delta-dhd-streaming-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let c = dir.join("dhd_loop_c");
-    compile(
-        "cc",
-        "dhd_loop.c",
-        &c,
-        &[
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-D_POSIX_C_SOURCE=199309L",
-        ],
-    );
+    compile("cc", "dhd_loop.c", &c, C_FLAGS);
     let emulator = Emulator::start(EmulatorOptions {
         lenient_link_ms: Some(1000),
         ..EmulatorOptions::default()

@@ -1,0 +1,122 @@
+//! The same application code against two devices on a link: the firmware
+//! in QEMU (processor in the loop: the plant on the host, one exchange per
+//! tick) and a free-running device, the emulated board (`host-sim
+//! emulate`: controller and plant ticking on their own clock, the board's
+//! streaming protocol) on a pseudo-terminal, opened as `serial:/dev/pts/N`
+//! exactly as a board on `/dev/ttyACM0`. Each reads the specifications
+//! record, homes, pushes then springs the handle in force-command mode and
+//! renders a floor in local-model mode.
+//!
+//! Phases are counted in device ticks. QEMU needs `qemu-system-arm` (the
+//! test FAILS without it, like the PIL tests) and builds the firmware when
+//! it is missing or stale, before any wait. The emulated board runs on its
+//! own clock, so the host's loop may lag it on a loaded machine: its tests
+//! first give the device generous link deadlines
+//! (`streaming-watchdog-timeout`, `force-command-max-age`: 1 s instead of
+//! 10 ms), which a lag cannot exceed, and then check only what holds at
+//! any lag.
+
+use delta_api::{Device, Mode};
+use delta_proto::{BoardId, Command, ParamId};
+use host_sim::link::emulator::{Emulator, EmulatorOptions};
+
+mod common;
+use common::{each_tick, offset_mm, rest_on_floor};
+
+/// Push, spring (F = −200 x − b v), floor; prints and checks what holds
+/// on every device.
+fn push_spring_floor(mut dev: Device, damping_n_s_per_m: f64) {
+    dev.calibrate().unwrap();
+    dev.set_mode(Mode::ForceCommand).unwrap();
+    each_tick(&dev, 150, |d| {
+        d.set_force([0.5, 0.0, 0.0]).unwrap();
+    });
+    let pushed = offset_mm(&dev);
+    let c = dev.specs().workspace_centre_m.map(f64::from);
+    let mut nearest = f64::MAX;
+    each_tick(&dev, 800, |d| {
+        let (x, v) = (d.position(), d.velocity());
+        d.set_force([0, 1, 2].map(|k| -200.0 * (x[k] - c[k]) - damping_n_s_per_m * v[k]))
+            .unwrap();
+        nearest = nearest.min(offset_mm(d));
+    });
+    println!(
+        "{}: pushed {pushed:.2} mm, nearest {nearest:.2} mm, loop {:.0} Hz, latency {:?}, stale {}",
+        dev.info().name,
+        dev.loop_frequency_hz(),
+        dev.latency(),
+        dev.status().stale_count
+    );
+    assert!(pushed > 2.0, "the push moved the handle: {pushed} mm");
+    assert!(
+        nearest < 0.3 * pushed,
+        "the spring pulled it back: {nearest} of {pushed} mm"
+    );
+    let lat = dev.latency().expect("commands echoed by the device");
+    assert!(lat.count > 100, "{lat:?}");
+    let (_, z) = rest_on_floor(&mut dev, 400);
+    assert!(z > 0.0015, "the device's floor lifted the handle: {z} m");
+    dev.close().unwrap();
+}
+
+#[test]
+fn the_api_drives_the_firmware_in_qemu() {
+    let dev = Device::open("qemu").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(dev.info().board, BoardId::Qemu);
+    let expected = delta_controller::specs::specs(&delta_controller::session::pil_config());
+    assert_eq!(*dev.specs(), expected, "the firmware's specs record");
+    push_spring_floor(dev, 0.0);
+}
+
+fn generous_deadlines(dev: &Device) {
+    for id in [ParamId::StreamingWatchdogTimeoutMs, ParamId::ForceCommandMaxAgeMs] {
+        dev.command(Command::SetParameter { id, value: 1000.0 })
+            .unwrap_or_else(|e| panic!("{id:?}: {e}"));
+    }
+}
+
+#[test]
+fn the_api_drives_a_free_running_device() {
+    let emulator = Emulator::start(EmulatorOptions::default()).unwrap();
+    let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(dev.info().board, BoardId::Emulator);
+    assert_eq!(dev.info().period_us, 1000);
+    let expected = delta_controller::specs::specs(&delta_controller::Config::default());
+    assert_eq!(*dev.specs(), expected, "the device's specs record");
+    generous_deadlines(&dev);
+    // Damped: the spring is rendered on the host, behind the link.
+    push_spring_floor(dev, 5.0);
+    let stats = emulator.stop().unwrap();
+    println!("emulator: {stats:?}");
+    assert_eq!(stats.session.link_errors, 0, "{stats:?}");
+    assert!(stats.session.applied >= 8, "{stats:?}");
+    // At most the closing Exit (a free-running device ignores it); never a
+    // lockstep Sensors frame.
+    assert!(stats.session.ignored <= 1, "{stats:?}");
+}
+
+/// The board's UART sends State and Telemetry every 20th tick: the API
+/// counts device ticks, not samples.
+#[test]
+fn decimated_telemetry_counts_device_ticks() {
+    let emulator = Emulator::start(EmulatorOptions {
+        telemetry_every: 20,
+        ..EmulatorOptions::default()
+    })
+    .unwrap();
+    let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
+    generous_deadlines(&dev);
+    dev.calibrate().unwrap();
+    dev.enable_force(true).unwrap();
+    let first = dev.wait_tick().unwrap();
+    let second = dev.wait_tick().unwrap();
+    assert_eq!(second.ticks - first.ticks, 20);
+    assert_eq!(second.state.seq - first.state.seq, 20);
+    each_tick(&dev, 400, |d| {
+        d.set_force([0.0; 3]).unwrap();
+    });
+    assert!(dev.is_active(), "{:?}", dev.status());
+    dev.close().unwrap();
+    let stats = emulator.stop().unwrap();
+    assert_eq!(stats.session.link_errors, 0, "{stats:?}");
+}
