@@ -660,10 +660,20 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
                 crate::client::ClientOptions::default(),
             )?)
         }
-        LinkSpec::Serial(serial) => Box::new(crate::link::serial::open(
-            serial,
-            crate::link::serial::serial_client_options(),
-        )?),
+        LinkSpec::Serial(serial) => {
+            let client = crate::link::serial::open(serial, crate::link::serial::serial_client_options())?;
+            let board = client.info().board;
+            if board.is_free_running() {
+                return Err(HostError::input(format!(
+                    "serial:{} is a free-running device ({}): it ticks on its own clock with its own \
+                     sensors, so a simulated run cannot drive it in lockstep; use `host-sim device` or \
+                     the host API (delta-api, libdhd) with it, and the QEMU firmware for runs",
+                    serial.path,
+                    board.name()
+                )));
+            }
+            Box::new(client)
+        }
     })
 }
 

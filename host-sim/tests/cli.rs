@@ -186,3 +186,27 @@ fn emulate_prints_its_port_then_its_counters() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
 }
+
+#[test]
+fn a_run_refuses_a_free_running_device() {
+    let emulator = host_sim::link::emulator::Emulator::start(Default::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("host-sim-free-running-{}", std::process::id()));
+    let out = host_sim(&[
+        "run",
+        "--strategy",
+        "impedance",
+        "--link",
+        &emulator.spec(),
+        "--duration",
+        "0.2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("free-running device (emulator)"), "{err}");
+    let stats = emulator.stop().unwrap();
+    assert_eq!(stats.session.hellos, 1, "{stats:?}");
+    assert_eq!(stats.session.ticks as u64, stats.ticks);
+}
