@@ -120,3 +120,31 @@ fn decimated_telemetry_counts_device_ticks() {
     let stats = emulator.stop().unwrap();
     assert_eq!(stats.session.link_errors, 0, "{stats:?}");
 }
+
+/// At the UART's sample rate (every 20th tick) a host-rendered loop sends
+/// a force every 20 ms, older than the default command age (10 ms): the
+/// device ramps each one to zero and counts it stale (README, "A
+/// free-running device"). Only the watchdog is made generous here.
+#[test]
+fn force_commands_at_the_uart_rate_go_stale() {
+    let emulator = Emulator::start(EmulatorOptions {
+        telemetry_every: 20,
+        ..EmulatorOptions::default()
+    })
+    .unwrap();
+    let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
+    dev.command(Command::SetParameter {
+        id: ParamId::StreamingWatchdogTimeoutMs,
+        value: 1000.0,
+    })
+    .unwrap();
+    dev.calibrate().unwrap();
+    dev.enable_force(true).unwrap();
+    each_tick(&dev, 400, |d| {
+        d.set_force([0.2, 0.0, 0.0]).unwrap();
+    });
+    let stale = dev.status().stale_count;
+    println!("UART rate: {stale} stale commands in 400 ticks");
+    assert!(stale >= 5, "stale count {stale} after 20 commands 20 ms apart");
+    dev.close().unwrap();
+}
