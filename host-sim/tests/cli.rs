@@ -166,6 +166,7 @@ fn emulate_prints_its_port_then_its_counters() {
         "dropped_frames",
         "sent_bytes",
         "received_bytes",
+        "max_host_silence_ticks",
         "commands_applied",
         "commands_refused",
         "link_errors",

@@ -71,6 +71,12 @@ pub trait Backend: Send {
     fn info(&self) -> LinkInfo;
     /// Ends the session.
     fn finish(&mut self) -> Result<(), ApiError>;
+    /// True for a device that ticks on its own clock: [`Backend::tick`]
+    /// waits for it (no pacing on the host), and the host's own stalls
+    /// count against the device's link watchdog.
+    fn paced_by_device(&self) -> bool {
+        false
+    }
 }
 
 /// The scripted user of the simulator: acts only while the device is
@@ -280,6 +286,12 @@ pub trait Wire: Send {
     fn client_ref(&self) -> Option<&Client<Self::S>>;
     /// Ends the session.
     fn finish(&mut self) -> Result<(), ApiError>;
+    /// True for a device that ticks on its own clock: [`Backend::tick`]
+    /// waits for it (no pacing on the host), and the host's own stalls
+    /// count against the device's link watchdog.
+    fn paced_by_device(&self) -> bool {
+        false
+    }
 }
 
 impl Wire for QemuLink<TcpStream> {
@@ -312,21 +324,20 @@ impl Wire for Client<serial::Port> {
 
 /// Opens the serial port and the session: the backend the device's board
 /// calls for (lockstep for QEMU on a pty, streaming for a free-running
-/// board or the emulator), and whether it paces itself.
-pub fn serial(spec: &serial::SerialSpec) -> Result<(Box<dyn Backend>, bool), ApiError> {
+/// board or the emulator).
+pub fn serial(spec: &serial::SerialSpec) -> Result<Box<dyn Backend>, ApiError> {
     let options = ClientOptions {
         reply_timeout: std::time::Duration::from_secs(2),
         ..serial::serial_client_options()
     };
     let client = serial::open(spec, options)?;
     let name = format!("serial:{}", spec.path);
-    let free_running = client.info().board.is_free_running();
-    let backend = if free_running {
+    let backend = if client.info().board.is_free_running() {
         LinkBackend::streaming(client, &name)?
     } else {
         LinkBackend::lockstep(client, &name)?
     };
-    Ok((Box::new(backend), free_running))
+    Ok(Box::new(backend))
 }
 
 /// How long a streaming device may stay silent before the link counts as
@@ -334,7 +345,7 @@ pub fn serial(spec: &serial::SerialSpec) -> Result<(Box<dyn Backend>, bool), Api
 const TELEMETRY_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// While waiting for telemetry, a `Heartbeat` this often when nothing else
-/// was sent: the device's watchdog in the application modes is 10 ms.
+/// was sent (the device's watchdog in the application modes: 50 ms).
 const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_millis(4);
 
 /// How the device on a link ticks.
@@ -514,5 +525,9 @@ impl<W: Wire> Backend for LinkBackend<W> {
 
     fn finish(&mut self) -> Result<(), ApiError> {
         self.wire.finish()
+    }
+
+    fn paced_by_device(&self) -> bool {
+        matches!(self.clocking, Clocking::Streaming { .. })
     }
 }

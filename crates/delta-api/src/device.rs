@@ -3,13 +3,23 @@
 //! force, publishes the newest state; the calls only read or write that
 //! shared state (cheap, never waiting for the link), except the commands,
 //! which wait for the device's acknowledgement.
+//!
+//! The hot calls (`sample`, `position`, `velocity`, `force`,
+//! `set_force`, …) take no lock the I/O thread takes: the newest sample and
+//! the newest force are sequence-locked cells (`crossbeam_utils::AtomicCell`:
+//! a read never blocks the writer). An application spinning on them at
+//! millions of calls a second (the SDK's loops do) cannot starve the I/O
+//! thread of a mutex, which against a free-running device would starve its
+//! link watchdog.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crossbeam_utils::atomic::AtomicCell;
 use delta_core::nalgebra::Vector3;
 use delta_proto::haptic::{FLAG_HOMED, FLAG_SATURATED};
 use delta_proto::{
@@ -109,9 +119,8 @@ struct Move {
 
 struct Inner {
     sample: Option<Sample>,
-    force: [f32; 3],
-    force_dirty: bool,
-    force_sets: VecDeque<Instant>,
+    /// (when, `set_force` calls so far) at each published tick.
+    force_calls: VecDeque<(Instant, u64)>,
     published: VecDeque<Instant>,
     latencies: VecDeque<Duration>,
     moving: Option<Move>,
@@ -121,9 +130,24 @@ struct Inner {
     stopped: Option<ApiError>,
 }
 
+/// The newest force the application set, and when.
+#[derive(Clone, Copy)]
+struct ForceSet {
+    force_n: [f32; 3],
+    at: Instant,
+}
+
 struct Shared {
     inner: Mutex<Inner>,
     changed: Condvar,
+    /// The newest sample (also in `inner`, for the waits).
+    sample: AtomicCell<Option<Sample>>,
+    /// The newest force; `force_calls` counts the `set_force` calls (the
+    /// I/O thread sends a force when the count moved).
+    force: AtomicCell<Option<ForceSet>>,
+    force_calls: AtomicU64,
+    /// The I/O thread stopped (the cause is in `inner`).
+    stopped: AtomicBool,
 }
 
 impl Shared {
@@ -179,25 +203,25 @@ impl Device {
     /// ([`Device::calibrate`]).
     pub fn open(spec: &str) -> Result<Self, ApiError> {
         let spec: DeviceSpec = spec.parse()?;
-        let (backend, paces_itself): (Box<dyn Backend>, bool) = match &spec {
-            DeviceSpec::Sim(user) => (Box::new(SimBackend::new(*user)?), false),
-            DeviceSpec::Qemu => (Box::new(LinkBackend::qemu()?), false),
+        let backend: Box<dyn Backend> = match &spec {
+            DeviceSpec::Sim(user) => Box::new(SimBackend::new(*user)?),
+            DeviceSpec::Qemu => Box::new(LinkBackend::qemu()?),
             DeviceSpec::Serial(s) => crate::backend::serial(s)?,
         };
-        Self::with_backend(backend, !paces_itself)
+        Self::with_backend(backend, true)
     }
 
     /// Opens a device on `backend`; `real_time` paces the ticks at the
     /// device's rate (false: as fast as the backend goes, for benchmarks).
+    /// A device with a clock of its own ([`Backend::paced_by_device`]) is
+    /// never paced by the host.
     pub fn with_backend(mut backend: Box<dyn Backend>, real_time: bool) -> Result<Self, ApiError> {
         let specs = backend.specs()?;
         let info = backend.info();
         let shared = Arc::new(Shared {
             inner: Mutex::new(Inner {
                 sample: None,
-                force: [0.0; 3],
-                force_dirty: false,
-                force_sets: VecDeque::with_capacity(RING),
+                force_calls: VecDeque::with_capacity(RING),
                 published: VecDeque::with_capacity(RING),
                 latencies: VecDeque::with_capacity(RING),
                 moving: None,
@@ -207,6 +231,10 @@ impl Device {
                 stopped: None,
             }),
             changed: Condvar::new(),
+            sample: AtomicCell::new(None),
+            force: AtomicCell::new(None),
+            force_calls: AtomicU64::new(0),
+            stopped: AtomicBool::new(false),
         });
         let (tx, rx) = mpsc::channel();
         let period = Duration::from_micros(info.period_us);
@@ -365,7 +393,7 @@ impl Device {
     /// The newest sample (before the first tick: the open waits for it).
     pub fn sample(&self) -> Sample {
         // `with_backend` returns only after the first tick.
-        self.shared.lock().sample.unwrap_or_else(empty_sample)
+        self.shared.sample.load().unwrap_or_else(empty_sample)
     }
 
     /// Platform position (base frame), m, of the newest tick.
@@ -399,15 +427,19 @@ impl Device {
                 "set_force: non-finite force {force_n:?}"
             )));
         }
-        let mut g = self.shared.lock();
-        if let Some(e) = &g.stopped {
-            return Err(ApiError::Stopped(Box::new(e.clone())));
+        if self.shared.stopped.load(Ordering::Acquire) {
+            return Err(self.stopped());
         }
-        g.force = force_n.map(|f| f as f32);
-        g.force_dirty = true;
-        let now = Instant::now();
-        push_ring(&mut g.force_sets, now);
-        Ok(g.sample.is_some_and(|s| s.state.flags & FLAG_SATURATED != 0))
+        self.shared.force.store(Some(ForceSet {
+            force_n: force_n.map(|f| f as f32),
+            at: Instant::now(),
+        }));
+        self.shared.force_calls.fetch_add(1, Ordering::Release);
+        Ok(self
+            .shared
+            .sample
+            .load()
+            .is_some_and(|s| s.state.flags & FLAG_SATURATED != 0))
     }
 
     /// Replaces the scene the device renders in [`Mode::LocalModel`]
@@ -536,9 +568,13 @@ impl Device {
     }
 
     /// Rate of the application's [`Device::set_force`] calls, Hz (over the
-    /// last 1024 calls).
+    /// last 1024 device samples).
     pub fn com_frequency_hz(&self) -> f64 {
-        rate_hz(&self.shared.lock().force_sets)
+        let g = self.shared.lock();
+        match (g.force_calls.front(), g.force_calls.back()) {
+            (Some(&(t0, n0)), Some(&(t1, n1))) if t1 > t0 => (n1 - n0) as f64 / (t1 - t0).as_secs_f64(),
+            _ => 0.0,
+        }
     }
 
     /// The round-trip latency of the last (up to 1024) force commands.
@@ -629,6 +665,8 @@ fn io_thread(
     let mut last_echo = 0u32;
     let mut ticks: u64 = 0;
     let mut uploaded: u32 = 0;
+    let mut force_calls_sent = 0u64;
+    let paced_by_device = backend.paced_by_device();
     let mut next = Instant::now();
     let period_s = period.as_secs_f32();
     let outcome: Result<(), ApiError> = (|| loop {
@@ -664,10 +702,12 @@ fn io_thread(
                 if done {
                     g.moving = None;
                 }
-            } else if g.force_dirty {
-                g.force_dirty = false;
-                let set_at = g.force_sets.back().copied().unwrap_or_else(Instant::now);
-                force = Some((g.force, set_at));
+            } else {
+                let calls = shared.force_calls.load(Ordering::Acquire);
+                if calls != force_calls_sent {
+                    force_calls_sent = calls;
+                    force = shared.force.load().map(|f| (f.force_n, f.at));
+                }
             }
             let scene = match &g.scene {
                 Some((gen, objects)) if *gen != uploaded => Some((*gen, objects.clone())),
@@ -710,16 +750,20 @@ fn io_thread(
                     }
                 }
             }
-            g.sample = Some(Sample {
+            let sample = Some(Sample {
                 state,
                 telemetry,
                 received: now,
                 ticks,
             });
+            g.sample = sample;
+            shared.sample.store(sample);
             push_ring(&mut g.published, now);
+            let calls = shared.force_calls.load(Ordering::Acquire);
+            push_ring(&mut g.force_calls, (now, calls));
         }
         shared.changed.notify_all();
-        if real_time {
+        if real_time && !paced_by_device {
             next += period;
             let now = Instant::now();
             if next > now {
@@ -732,6 +776,7 @@ fn io_thread(
     })();
     if let Err(e) = outcome {
         shared.lock().stopped = Some(e);
+        shared.stopped.store(true, Ordering::Release);
         shared.changed.notify_all();
     }
 }

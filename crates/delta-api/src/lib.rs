@@ -5,9 +5,10 @@
 //! * [`Device::open`] with `sim` (the plant simulator and the controller
 //!   app in this process, in real time on the API's thread; `sim:hand`
 //!   adds a scripted hand), `qemu` (the firmware in QEMU, processor in the
-//!   loop) or `serial:PATH[@BAUD]` (a device on a serial port, e.g. the
-//!   QEMU firmware on a pseudo-terminal). The same application code runs on
-//!   all of them.
+//!   loop) or `serial:PATH[@BAUD]` (a device on a serial port: the board,
+//!   the emulated board of `host-sim emulate`, both streaming on their own
+//!   clock, or the QEMU firmware on a pseudo-terminal, in lockstep). The
+//!   same application code runs on all of them.
 //! * Two modes ([`Mode`]): **force command** (the application renders:
 //!   [`Device::set_force`], gravity compensation on the device, commands
 //!   older than the specs' `max_command_age_ms` ramp to zero) and **local

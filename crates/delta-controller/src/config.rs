@@ -142,8 +142,13 @@ pub struct Config {
     /// Link timeout, ms (200; 0 disables the watchdog).
     pub watchdog_timeout_ms: u32,
     /// Link timeout in the streaming modes (force command, local model),
-    /// ms (10: the host streams every tick there, and a haptic loop that
-    /// has stopped must not leave its last force on the hand; 0 disables).
+    /// ms (50; 0 disables). The host streams every tick there, so a
+    /// silence this long means it is gone. The force of a stopped haptic
+    /// loop is already zero by then: a command older than
+    /// `force_command.max_age_ms` (10) ramps to zero over 10 ms, with
+    /// gravity compensation kept. 10 ms faulted a desktop host's ordinary
+    /// scheduling stalls (7-11 ms measured under load by `host-sim
+    /// emulate`: the unchanged SDK loop faulted in 3 of 6 runs).
     pub streaming_watchdog_timeout_ms: u32,
     /// Where tick overruns are measured ([`OverrunDetection::Timestamps`]).
     pub overrun_detection: OverrunDetection,
@@ -231,7 +236,7 @@ impl Config {
             },
             require_heartbeat: true,
             watchdog_timeout_ms: 200,
-            streaming_watchdog_timeout_ms: 10,
+            streaming_watchdog_timeout_ms: 50,
             overrun_detection: OverrunDetection::Timestamps,
             homing: HomingConfig::default(),
             initial_strategy: Strategy::Impedance,

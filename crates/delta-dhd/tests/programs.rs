@@ -123,7 +123,7 @@ fn c_and_cpp_programs_run_the_gravity_and_spring_loops() {
 /// emulated board (`host-sim emulate`) on a pseudo-terminal, opened as
 /// `DELTA_HAPTICS_LINK=serial:/dev/pts/N` like a board on `/dev/ttyACM0`.
 /// The device runs on its own clock, so its link deadlines are lenient
-/// (1 s instead of 10 ms): a loaded machine may delay the program's loop,
+/// (1 s instead of 50 and 10 ms): a loaded machine may delay the program's loop,
 /// and the program cannot set them (the SDK has no such call).
 #[test]
 fn the_c_program_runs_unchanged_against_a_free_running_device() {

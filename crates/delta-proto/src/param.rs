@@ -52,7 +52,7 @@ pub enum ParamId {
     /// `Fault(VelocityLimit)`, m/s (1.0; 0.01 ≤ v ≤ 2). Protocol 1.2.
     VelocityThresholdMPerS = 17,
     /// The link timeout in the streaming modes (force command, local
-    /// model), ms (10; 0 disables; ≤ 60 000). Protocol 1.2.
+    /// model), ms (50; 0 disables; ≤ 60 000). Protocol 1.2.
     StreamingWatchdogTimeoutMs = 18,
 }
 

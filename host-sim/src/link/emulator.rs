@@ -16,9 +16,11 @@
 //! Timing: the device's clock is its tick count × the period, so the
 //! controller's watchdogs and command ages count device ticks; the ticks
 //! are paced by the wall clock (sleeping to each period's start). A thread
-//! that falls more than 50 ms behind (a loaded machine) does not burst to
-//! catch up: it counts a late tick ([`EmulatorStats::late`]) and goes on
-//! from there, as a device whose clock paused. Nothing it sends ever
+//! that falls more than two periods behind (a loaded machine) does not
+//! burst to catch up: it counts a late tick ([`EmulatorStats::late`]) and
+//! goes on from there, as a device whose clock paused. (A burst would
+//! squeeze device time: the host's frames sent meanwhile arrive together,
+//! and the ticks after them would count as host silence.) Nothing it sends ever
 //! blocks the tick: frames go out without waiting; when the host does not
 //! read and 64 KiB are pending, whole frames are dropped and counted, as
 //! the board's transmit queue does. With no peer on the slave, output is
@@ -71,7 +73,7 @@ impl Default for EmulatorOptions {
 pub struct EmulatorStats {
     /// Ticks run.
     pub ticks: u64,
-    /// Times the thread fell more than 50 ms behind the wall clock.
+    /// Times the thread fell more than two periods behind the wall clock.
     pub late: u64,
     /// Frames dropped because the host did not read.
     pub dropped_frames: u64,
@@ -79,6 +81,10 @@ pub struct EmulatorStats {
     pub sent_bytes: u64,
     /// Bytes received from the host.
     pub received_bytes: u64,
+    /// The longest run of ticks with no byte from the host while the
+    /// device's link watchdog was armed (Active): the host's stalls as the
+    /// device sees them.
+    pub max_host_silence_ticks: u64,
     /// The protocol session's counters.
     pub session: SessionStats,
 }
@@ -226,6 +232,8 @@ fn run(
     };
     let mut next = Instant::now();
     let mut buf = [0u8; 1024];
+    // Ticks since the host's last byte while the watchdog is armed.
+    let mut silence = 0u64;
     while !stop.load(Ordering::Acquire) {
         out.peer = port.has_peer();
         // What the host sent since the last tick.
@@ -235,6 +243,7 @@ fn run(
                     Ok(0) => break,
                     Ok(n) => {
                         stats.received_bytes += n as u64;
+                        silence = 0;
                         for &b in &buf[..n] {
                             let _ = session.feed(b, &mut out);
                         }
@@ -255,6 +264,12 @@ fn run(
         } else {
             out.pending.clear();
         }
+        if session.link_watchdog_armed() {
+            stats.max_host_silence_ticks = stats.max_host_silence_ticks.max(silence);
+            silence += 1;
+        } else {
+            silence = 0;
+        }
         let frame = plant.sensors();
         let actuation = session.tick_free(stats.ticks * period_us, &frame, &mut out);
         plant.step(&actuation, &mut NoUser)?;
@@ -264,7 +279,10 @@ fn run(
         let now = Instant::now();
         if next > now {
             std::thread::sleep(next - now);
-        } else if now - next > Duration::from_millis(50) {
+        } else if now - next > 2 * period {
+            // Starved: go on from now (the clock pauses) rather than run
+            // the missed ticks in a burst, which would squeeze device time
+            // and make a host that kept sending look silent.
             stats.late += 1;
             next = now;
         }

@@ -239,7 +239,7 @@ fn enable_is_refused_outside_the_reference_workspace() {
     assert_eq!(app.state(), State::Active(Strategy::Impedance));
 }
 
-/// In the streaming modes the link timeout is the streaming one (10 ms by
+/// In the streaming modes the link timeout is the streaming one (50 ms by
 /// default), in the other strategies the general one (200 ms).
 #[test]
 fn the_streaming_modes_have_the_tighter_link_timeout() {
@@ -250,7 +250,7 @@ fn the_streaming_modes_have_the_tighter_link_timeout() {
         c.homing.mode = delta_controller::HomingMode::AssumeAtPower { theta_rad: q.into() };
         assert_eq!(
             (c.watchdog_timeout_ms, c.streaming_watchdog_timeout_ms),
-            (200, 10)
+            (200, 50)
         );
         let mut app = App::new(c).unwrap();
         let mut t = 0;
@@ -262,8 +262,8 @@ fn the_streaming_modes_have_the_tighter_link_timeout() {
     };
     for strategy in [Strategy::ForceCommand, Strategy::LocalModel] {
         let (mut app, mut t) = start(strategy);
-        // The heartbeat is taken at the next tick; 10 ms after it: Active.
-        let out = tick_n(&mut app, &mut t, 11, &SensorFrame::default());
+        // The heartbeat is taken at the next tick; 50 ms after it: Active.
+        let out = tick_n(&mut app, &mut t, 51, &SensorFrame::default());
         assert_eq!(out.telemetry.state, StateId::Active, "{strategy}");
         let out = tick_n(&mut app, &mut t, 1, &SensorFrame::default());
         assert_eq!(app.state(), State::Fault(FaultKind::LinkLost), "{strategy}");
