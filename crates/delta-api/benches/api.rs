@@ -26,7 +26,12 @@
 //! - 2026-12-16, later (a quieter machine; same command, one run), with
 //!   the round trip measured from the application's `set_force` (before,
 //!   from the I/O thread's send, which hid the wait for the next tick):
-//!   calls `status()` 27 ns; links:
+//!   calls (after the hot path moved off the I/O thread's mutex onto
+//!   `AtomicCell`s; before → after, separate runs): `position()` 17.7 →
+//!   13.3 ns, `sample()` 28.5 → 35.6 ns, `set_force()` 39.4 → 37.8 ns,
+//!   `status()` 27.5 → 27.0 ns (uncontended: the change is for an
+//!   application spinning on them, which no longer blocks the I/O thread);
+//!   links:
 //!
 //!   | link | round trip median / p99 | device ticks/s | app loop | wall / CPU |
 //!   |---|---|---|---|---|
