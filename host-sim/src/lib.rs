@@ -120,7 +120,7 @@ fn emulate(args: &cli::EmulateArgs, json_out: bool) -> Result<Report, HostError>
     };
     let emulator = link::emulator::Emulator::start(link::emulator::EmulatorOptions {
         telemetry_every: args.telemetry_every,
-        lenient_link_ms: None,
+        host_window_ticks: None,
     })?;
     let spec = emulator.spec();
     eprintln!(

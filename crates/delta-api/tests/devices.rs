@@ -9,15 +9,16 @@
 //!
 //! Phases are counted in device ticks. QEMU needs `qemu-system-arm` (the
 //! test FAILS without it, like the PIL tests) and builds the firmware when
-//! it is missing or stale, before any wait. The emulated board runs on its
-//! own clock, so the host's loop may lag it on a loaded machine: its tests
-//! first give the device generous link deadlines
-//! (`streaming-watchdog-timeout`, `force-command-max-age`: 1 s instead of
-//! 10 ms), which a lag cannot exceed, and then check only what holds at
-//! any lag.
+//! it is missing or stale, before any wait. The emulated board has the
+//! board's configuration (its default link deadlines included); a loaded
+//! machine's scheduling stalls of the host would change what a
+//! free-running device does, so its clock waits while the host is silent
+//! for [`HOST_WINDOW_TICKS`] (`EmulatorOptions::host_window_ticks`): the
+//! device stays that close to the host, as in lockstep, while the host
+//! streams.
 
 use delta_api::{Device, Mode};
-use delta_proto::{BoardId, Command, ParamId};
+use delta_proto::BoardId;
 use host_sim::link::emulator::{Emulator, EmulatorOptions};
 
 mod common;
@@ -68,28 +69,35 @@ fn the_api_drives_the_firmware_in_qemu() {
     push_spring_floor(dev, 0.0);
 }
 
-fn generous_deadlines(dev: &Device) {
-    for id in [ParamId::StreamingWatchdogTimeoutMs, ParamId::ForceCommandMaxAgeMs] {
-        dev.command(Command::SetParameter { id, value: 1000.0 })
-            .unwrap_or_else(|e| panic!("{id:?}: {e}"));
-    }
+/// How far (ticks) the emulated board may run ahead of a silent host.
+const HOST_WINDOW_TICKS: u64 = 3;
+
+/// The emulated board, sending State and Telemetry every
+/// `telemetry_every` ticks.
+fn emulator(telemetry_every: u32) -> Emulator {
+    Emulator::start(EmulatorOptions {
+        telemetry_every,
+        host_window_ticks: Some(HOST_WINDOW_TICKS),
+    })
+    .unwrap()
 }
 
 #[test]
 fn the_api_drives_a_free_running_device() {
-    let emulator = Emulator::start(EmulatorOptions::default()).unwrap();
+    let emulator = emulator(1);
     let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(dev.info().board, BoardId::Emulator);
     assert_eq!(dev.info().period_us, 1000);
     let expected = delta_controller::specs::specs(&delta_controller::Config::default());
     assert_eq!(*dev.specs(), expected, "the device's specs record");
-    generous_deadlines(&dev);
     // Damped: the spring is rendered on the host, behind the link.
     push_spring_floor(dev, 5.0);
     let stats = emulator.stop().unwrap();
     println!("emulator: {stats:?}");
     assert_eq!(stats.session.link_errors, 0, "{stats:?}");
-    assert!(stats.session.applied >= 8, "{stats:?}");
+    // Home; select, enable (force command); disable, select, enable (local
+    // model); the close's disable.
+    assert_eq!(stats.session.applied, 7, "{stats:?}");
     // At most the closing Exit (a free-running device ignores it); never a
     // lockstep Sensors frame.
     assert!(stats.session.ignored <= 1, "{stats:?}");
@@ -99,13 +107,8 @@ fn the_api_drives_a_free_running_device() {
 /// counts device ticks, not samples.
 #[test]
 fn decimated_telemetry_counts_device_ticks() {
-    let emulator = Emulator::start(EmulatorOptions {
-        telemetry_every: 20,
-        ..EmulatorOptions::default()
-    })
-    .unwrap();
+    let emulator = emulator(20);
     let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
-    generous_deadlines(&dev);
     dev.calibrate().unwrap();
     dev.enable_force(true).unwrap();
     let first = dev.wait_tick().unwrap();
@@ -124,20 +127,13 @@ fn decimated_telemetry_counts_device_ticks() {
 /// At the UART's sample rate (every 20th tick) a host-rendered loop sends
 /// a force every 20 ms, older than the default command age (10 ms): the
 /// device ramps each one to zero and counts it stale (README, "A
-/// free-running device"). Only the watchdog is made generous here.
+/// free-running device"). The API's heartbeats between the samples are
+/// what moves the emulator's clock here (it waits for a silent host), so
+/// the test also shows they are sent.
 #[test]
 fn force_commands_at_the_uart_rate_go_stale() {
-    let emulator = Emulator::start(EmulatorOptions {
-        telemetry_every: 20,
-        ..EmulatorOptions::default()
-    })
-    .unwrap();
+    let emulator = emulator(20);
     let dev = Device::open(&emulator.spec()).unwrap_or_else(|e| panic!("{e}"));
-    dev.command(Command::SetParameter {
-        id: ParamId::StreamingWatchdogTimeoutMs,
-        value: 1000.0,
-    })
-    .unwrap();
     dev.calibrate().unwrap();
     dev.enable_force(true).unwrap();
     each_tick(&dev, 400, |d| {

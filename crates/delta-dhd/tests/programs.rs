@@ -35,6 +35,10 @@ fn radius_m() -> String {
     format!("{}", s.workspace_radius_m)
 }
 
+/// How far (ticks) the emulated board may run ahead of a silent host in
+/// the tests.
+const HOST_WINDOW_TICKS: u64 = 3;
+
 /// The C program's compiler flags.
 const C_FLAGS: &[&str] = &[
     "-std=c99",
@@ -119,12 +123,15 @@ fn c_and_cpp_programs_run_the_gravity_and_spring_loops() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The same C program, unchanged, against a free-running device: the
-/// emulated board (`host-sim emulate`) on a pseudo-terminal, opened as
-/// `DELTA_HAPTICS_LINK=serial:/dev/pts/N` like a board on `/dev/ttyACM0`.
-/// The device runs on its own clock, so its link deadlines are lenient
-/// (1 s instead of 50 and 10 ms): a loaded machine may delay the program's loop,
-/// and the program cannot set them (the SDK has no such call).
+/// The same C program, unchanged, against a streaming device: the emulated
+/// board (`host-sim emulate`, the board's configuration and protocol) on a
+/// pseudo-terminal, opened as `DELTA_HAPTICS_LINK=serial:/dev/pts/N` like a
+/// board on `/dev/ttyACM0`. A loaded machine's scheduling stalls of the
+/// program would change what a free-running device does (its force
+/// commands arrive late, its watchdog fires), so the device's clock waits
+/// while the host is silent for [`HOST_WINDOW_TICKS`]
+/// (`EmulatorOptions::host_window_ticks`): the program's checks then count
+/// device time as in lockstep, while it streams.
 #[test]
 fn the_c_program_runs_unchanged_against_a_free_running_device() {
     use host_sim::link::emulator::{Emulator, EmulatorOptions};
@@ -133,7 +140,7 @@ fn the_c_program_runs_unchanged_against_a_free_running_device() {
     let c = dir.join("dhd_loop_c");
     compile("cc", "dhd_loop.c", &c, C_FLAGS);
     let emulator = Emulator::start(EmulatorOptions {
-        lenient_link_ms: Some(1000),
+        host_window_ticks: Some(HOST_WINDOW_TICKS),
         ..EmulatorOptions::default()
     })
     .unwrap();

@@ -52,18 +52,21 @@ pub struct EmulatorOptions {
     /// `State` and `Telemetry` every this many ticks (1: every tick, the
     /// board on USB; 20: the board on its UART).
     pub telemetry_every: u32,
-    /// When set, the streaming watchdog and the force commands' maximum
-    /// age are this many ms instead of 10 (≤ 1000): for tests on a loaded
-    /// machine whose host loop may lag the device's clock, running
-    /// unchanged applications that cannot set these parameters.
-    pub lenient_link_ms: Option<u32>,
+    /// When set, the device's clock waits while a connected host has sent
+    /// nothing for this many ticks: a test harness for a loaded machine,
+    /// where the host's scheduling stalls would otherwise change what the
+    /// device does (the host API sends a frame for every sample it takes,
+    /// so with a window of a few ticks the device stays that close to the
+    /// host, as in lockstep, while the host still streams). A real board
+    /// never waits. `None` (the default): free running.
+    pub host_window_ticks: Option<u64>,
 }
 
 impl Default for EmulatorOptions {
     fn default() -> Self {
         Self {
             telemetry_every: 1,
-            lenient_link_ms: None,
+            host_window_ticks: None,
         }
     }
 }
@@ -146,12 +149,7 @@ impl Outbox {
 impl Emulator {
     /// Creates the pseudo-terminal and starts the device.
     pub fn start(options: EmulatorOptions) -> Result<Self, HostError> {
-        let mut config = Config::default();
-        if let Some(ms) = options.lenient_link_ms {
-            config.streaming_watchdog_timeout_ms = ms;
-            config.force_command.max_age_ms = ms as f32;
-        }
-        let mut session = Session::new(config, BoardId::Emulator)?;
+        let mut session = Session::new(Config::default(), BoardId::Emulator)?;
         session.set_telemetry_every(options.telemetry_every);
         let rate_hz = f64::from(session.app().config().tick_rate_hz);
         let plant = crate::run::power_up_sim(crate::run::sim_config(&Params::default(), rate_hz, 1))?;
@@ -163,7 +161,7 @@ impl Emulator {
         let flag = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
             .name("delta emulator".into())
-            .spawn(move || run(session, plant, port, &flag))
+            .spawn(move || run(session, plant, port, options.host_window_ticks, &flag))
             .map_err(|e| HostError::input(format!("cannot start the emulator thread: {e}")))?;
         Ok(Self {
             path,
@@ -213,6 +211,7 @@ fn run(
     mut session: Session,
     mut plant: delta_sim::PlantSim,
     mut port: PtyPort,
+    host_window_ticks: Option<u64>,
     stop: &AtomicBool,
 ) -> Result<EmulatorStats, HostError> {
     let link = format!("emulator:{}", port.path().display());
@@ -234,6 +233,8 @@ fn run(
     let mut buf = [0u8; 1024];
     // Ticks since the host's last byte while the watchdog is armed.
     let mut silence = 0u64;
+    // Ticks since the connected host's last byte (None: it sent none yet).
+    let mut since_host: Option<u64> = None;
     while !stop.load(Ordering::Acquire) {
         out.peer = port.has_peer();
         // What the host sent since the last tick.
@@ -244,6 +245,7 @@ fn run(
                     Ok(n) => {
                         stats.received_bytes += n as u64;
                         silence = 0;
+                        since_host = Some(0);
                         for &b in &buf[..n] {
                             let _ = session.feed(b, &mut out);
                         }
@@ -263,7 +265,17 @@ fn run(
             }
         } else {
             out.pending.clear();
+            since_host = None;
         }
+        if host_window_ticks.is_some_and(|w| since_host.is_some_and(|s| s >= w)) {
+            // Wait for the host (its replies still go out); no tick, and
+            // no burst of ticks afterwards.
+            stats.sent_bytes += out.flush(&mut port).map_err(io_err)?;
+            std::thread::sleep(Duration::from_micros(100));
+            next = Instant::now();
+            continue;
+        }
+        since_host = since_host.map(|s| s + 1);
         if session.link_watchdog_armed() {
             stats.max_host_silence_ticks = stats.max_host_silence_ticks.max(silence);
             silence += 1;
