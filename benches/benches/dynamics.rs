@@ -81,14 +81,13 @@ fn cpu_scalar<T: delta_core::Real>(name: &str) {
 criterion_group!(benches, dynamics);
 
 fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
-    cpu_scalar::<f64>("f64");
-    cpu_scalar::<f32>("f32");
-    let p = Plant::<f64>::default();
-    let (s, u) = p.rest_state(&Vector3::new(0.0, 0.0, 0.091)).expect("reachable");
-    cpu_line("plant rhs f64 (at rest)", 20_000, || {
-        let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::zeros()));
+    common::run(benches, || {
+        cpu_scalar::<f64>("f64");
+        cpu_scalar::<f32>("f32");
+        let p = Plant::<f64>::default();
+        let (s, u) = p.rest_state(&Vector3::new(0.0, 0.0, 0.091)).expect("reachable");
+        cpu_line("plant rhs f64 (at rest)", 20_000, || {
+            let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::zeros()));
+        });
     });
 }

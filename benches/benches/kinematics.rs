@@ -70,9 +70,8 @@ fn cpu_scalar<T: delta_core::Real>(name: &str) {
 criterion_group!(benches, kinematics);
 
 fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
-    cpu_scalar::<f64>("f64");
-    cpu_scalar::<f32>("f32");
+    common::run(benches, || {
+        cpu_scalar::<f64>("f64");
+        cpu_scalar::<f32>("f32");
+    });
 }

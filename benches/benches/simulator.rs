@@ -93,7 +93,6 @@ fn plant(c: &mut Criterion) {
 
 /// The same in CPU time of this thread.
 fn cpu_time_table() {
-    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
     let (p, s, u) = rhs_input();
     cpu_line("plant rhs f64", 20_000, || {
         let _ = black_box(p.rhs(black_box(&s), &u, &Vector3::new(0.0, 0.0, -0.7)));
@@ -127,7 +126,5 @@ fn cpu_time_table() {
 criterion_group!(benches, plant);
 
 fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    cpu_time_table();
+    common::run(benches, cpu_time_table);
 }

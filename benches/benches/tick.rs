@@ -233,7 +233,7 @@ fn ticks(c: &mut Criterion) {
 
 /// The ticks in CPU time of the benchmark thread, per strategy.
 fn cpu_time_table() {
-    println!("\nper tick in CPU time of the benchmark thread (median of 31 replays of the recorded walls run), ns:");
+    println!("per tick, ns (31 replays of the recorded walls run):");
     println!(
         "  {:<16} {:>12} {:>14} {:>14}",
         "strategy", "app tick f32", "core tick f32", "core tick f64"
@@ -270,7 +270,5 @@ fn cpu_time_table() {
 criterion_group!(benches, ticks);
 
 fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    cpu_time_table();
+    common::run(benches, cpu_time_table);
 }

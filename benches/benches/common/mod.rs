@@ -31,3 +31,15 @@ pub fn cpu_line(name: &str, reps: usize, mut f: impl FnMut()) {
     });
     println!("  {name:<52} {ns:>9.0} ns");
 }
+
+/// A bench binary's `main`: criterion's group `benches` (its options from
+/// the command line), then `cpu_table`, the CPU-time medians of the
+/// results log, under their heading.
+pub fn run(benches: fn(), cpu_table: impl FnOnce()) {
+    benches();
+    criterion::Criterion::default()
+        .configure_from_args()
+        .final_summary();
+    println!("\nin CPU time of the benchmark thread (median of 31 runs):");
+    cpu_table();
+}
