@@ -100,30 +100,34 @@ pub struct StabilityArgs {
     #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u32).range(2..=60))]
     pub points: u32,
     /// Smallest wall stiffness, N/m.
-    #[arg(long, default_value_t = 1000.0, allow_hyphen_values = true)]
-    pub min_stiffness: f64,
+    #[arg(long = "min-stiffness", default_value_t = 1000.0, allow_hyphen_values = true)]
+    pub min_stiffness_n_per_m: f64,
     /// Largest wall stiffness, N/m.
-    #[arg(long, default_value_t = 100_000.0, allow_hyphen_values = true)]
-    pub max_stiffness: f64,
+    #[arg(
+        long = "max-stiffness",
+        default_value_t = 100_000.0,
+        allow_hyphen_values = true
+    )]
+    pub max_stiffness_n_per_m: f64,
     /// Wall dampings B, N·s/m (comma-separated).
     #[arg(
-        long,
+        long = "damping",
         value_delimiter = ',',
         default_value = "0,0.5",
         allow_hyphen_values = true
     )]
-    pub damping: Vec<f64>,
+    pub damping_n_s_per_m: Vec<f64>,
     /// Loop rates, Hz (comma-separated, each in [1000, 8000]).
     #[arg(
-        long,
+        long = "rates",
         value_delimiter = ',',
         default_value = "1000,2000,4000,8000",
         allow_hyphen_values = true
     )]
-    pub rates: Vec<f64>,
+    pub rates_hz: Vec<f64>,
     /// Simulated time per point, s (the last 0.1 s is judged).
-    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
-    pub duration: f64,
+    #[arg(long = "duration", default_value_t = 0.3, allow_hyphen_values = true)]
+    pub duration_s: f64,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

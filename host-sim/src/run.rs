@@ -26,7 +26,7 @@ use delta_proto::{Actuation, Command, ParamId, Refusal, StateId, Telemetry};
 use delta_sim::{CircleWithStrokes, FromActivation, PlantSim, ScriptedPush, SimConfig, Truth, User};
 
 use crate::error::{HostError, Result};
-use crate::faults::{FaultSpec, Injection, MAX_RECOVERIES, STALL_WATCHDOG_MS};
+use crate::faults::{FaultSpec, Injection, CLEAR_RETRY_S, MAX_RECOVERIES, STALL_WATCHDOG_MS};
 use crate::link::inject::Injected;
 use crate::link::{DeviceLink, InProcess, LinkSpec};
 use crate::params::Params;
@@ -297,7 +297,7 @@ pub fn simulate(
     let mut user = FromActivation::new(spec.scenario.user()?);
     let max_homing_ticks = (20.0 * spec.rate_hz) as u64;
     let total_ticks = (spec.duration_s * spec.rate_hz).round() as u64;
-    let retry_ticks = (0.05 * spec.rate_hz).round().max(1.0) as u64;
+    let retry_ticks = (CLEAR_RETRY_S * spec.rate_hz).round().max(1.0) as u64;
     let mut samples = Vec::with_capacity(total_ticks as usize + 1);
     let mut activated_at: Option<u64> = None;
     let idle_ticks_before_enable = ((IDLE_BEFORE_ENABLE_S * spec.rate_hz).round() as u64).max(1);

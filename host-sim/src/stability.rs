@@ -481,53 +481,53 @@ pub struct Settings {
 impl Settings {
     /// Checks `args` and builds the grid.
     pub fn from_args(a: &StabilityArgs) -> Result<Self> {
-        for &r in &a.rates {
+        for &r in &a.rates_hz {
             if !(r.is_finite() && (1000.0..=8000.0).contains(&r)) {
                 return Err(HostError::input(format!(
                     "--rates: each rate must be in [1000, 8000] Hz, got {r}"
                 )));
             }
         }
-        if a.rates.is_empty() || a.damping.is_empty() {
+        if a.rates_hz.is_empty() || a.damping_n_s_per_m.is_empty() {
             return Err(HostError::input(
                 "--rates and --damping need at least one value each",
             ));
         }
-        for &b in &a.damping {
+        for &b in &a.damping_n_s_per_m {
             if !(b.is_finite() && (0.0..=1000.0).contains(&b)) {
                 return Err(HostError::input(format!(
                     "--damping: each value must be in [0, 1000] N·s/m, got {b}"
                 )));
             }
         }
-        if !(a.min_stiffness.is_finite()
-            && a.min_stiffness > 0.0
-            && a.max_stiffness.is_finite()
-            && a.max_stiffness > a.min_stiffness
-            && a.max_stiffness <= 1e6)
+        if !(a.min_stiffness_n_per_m.is_finite()
+            && a.min_stiffness_n_per_m > 0.0
+            && a.max_stiffness_n_per_m.is_finite()
+            && a.max_stiffness_n_per_m > a.min_stiffness_n_per_m
+            && a.max_stiffness_n_per_m <= 1e6)
         {
             return Err(HostError::input(format!(
                 "need 0 < --min-stiffness < --max-stiffness <= 1e6 N/m, got {} and {}",
-                a.min_stiffness, a.max_stiffness
+                a.min_stiffness_n_per_m, a.max_stiffness_n_per_m
             )));
         }
-        if !(a.duration.is_finite() && (2.0 * WINDOW_S..=10.0).contains(&a.duration)) {
+        if !(a.duration_s.is_finite() && (2.0 * WINDOW_S..=10.0).contains(&a.duration_s)) {
             return Err(HostError::input(format!(
                 "--duration must be in [{}, 10] s, got {}",
                 2.0 * WINDOW_S,
-                a.duration
+                a.duration_s
             )));
         }
         let n = a.points as usize;
-        let ratio = (a.max_stiffness / a.min_stiffness).ln();
+        let ratio = (a.max_stiffness_n_per_m / a.min_stiffness_n_per_m).ln();
         let stiffnesses = (0..n)
-            .map(|i| a.min_stiffness * (ratio * i as f64 / (n - 1) as f64).exp())
+            .map(|i| a.min_stiffness_n_per_m * (ratio * i as f64 / (n - 1) as f64).exp())
             .collect();
         Ok(Self {
-            rates_hz: a.rates.clone(),
-            dampings_n_s_per_m: a.damping.clone(),
+            rates_hz: a.rates_hz.clone(),
+            dampings_n_s_per_m: a.damping_n_s_per_m.clone(),
             stiffnesses_n_per_m: stiffnesses,
-            duration_s: a.duration,
+            duration_s: a.duration_s,
             seed: a.seed,
             hand_checks: !a.no_hand_checks,
         })

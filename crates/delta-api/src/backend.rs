@@ -33,7 +33,7 @@ pub struct TickOut {
     pub telemetry: Telemetry,
     /// Device ticks since the previous one returned (1 in lockstep; the
     /// telemetry decimation, or more after a gap, when streaming).
-    pub advanced: u64,
+    pub advanced_ticks: u64,
 }
 
 /// What the handshake told.
@@ -197,7 +197,7 @@ impl Backend for SimBackend {
         Ok(TickOut {
             state: self.app.haptic_state(),
             telemetry: out.telemetry,
-            advanced: 1,
+            advanced_ticks: 1,
         })
     }
 
@@ -286,12 +286,6 @@ pub trait Wire: Send {
     fn client_ref(&self) -> Option<&Client<Self::S>>;
     /// Ends the session.
     fn finish(&mut self) -> Result<(), ApiError>;
-    /// True for a device that ticks on its own clock: [`Backend::tick`]
-    /// waits for it (no pacing on the host), and the host's own stalls
-    /// count against the device's link watchdog.
-    fn paced_by_device(&self) -> bool {
-        false
-    }
 }
 
 impl Wire for QemuLink<TcpStream> {
@@ -488,7 +482,7 @@ impl<W: Wire> Backend for LinkBackend<W> {
                 Ok(TickOut {
                     state,
                     telemetry: t,
-                    advanced: 1,
+                    advanced_ticks: 1,
                 })
             }
             Clocking::Streaming { last_seq } => {
@@ -508,12 +502,12 @@ impl<W: Wire> Backend for LinkBackend<W> {
                         None => {}
                     }
                 };
-                let advanced = last_seq.map_or(1, |last| u64::from(t.seq.wrapping_sub(last)).max(1));
+                let advanced_ticks = last_seq.map_or(1, |last| u64::from(t.seq.wrapping_sub(last)).max(1));
                 *last_seq = Some(t.seq);
                 Ok(TickOut {
                     state: self.states.state(&t, client.last_state()),
                     telemetry: t,
-                    advanced,
+                    advanced_ticks,
                 })
             }
         }

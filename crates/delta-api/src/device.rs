@@ -118,7 +118,6 @@ struct Move {
 }
 
 struct Inner {
-    sample: Option<Sample>,
     /// (when, `set_force` calls so far) at each published tick.
     force_calls: VecDeque<(Instant, u64)>,
     published: VecDeque<Instant>,
@@ -140,7 +139,8 @@ struct ForceSet {
 struct Shared {
     inner: Mutex<Inner>,
     changed: Condvar,
-    /// The newest sample (also in `inner`, for the waits).
+    /// The newest sample (stored while `inner` is locked, so the waits
+    /// on `changed` see it).
     sample: AtomicCell<Option<Sample>>,
     /// The newest force; `force_calls` counts the `set_force` calls (the
     /// I/O thread sends a force when the count moved).
@@ -220,7 +220,6 @@ impl Device {
         let info = backend.info();
         let shared = Arc::new(Shared {
             inner: Mutex::new(Inner {
-                sample: None,
                 force_calls: VecDeque::with_capacity(RING),
                 published: VecDeque::with_capacity(RING),
                 latencies: VecDeque::with_capacity(RING),
@@ -303,7 +302,7 @@ impl Device {
             if g.closing {
                 return Err(ApiError::Closed);
             }
-            if let Some(s) = g.sample {
+            if let Some(s) = self.shared.sample.load() {
                 if done(&s, &g) {
                     return Ok(s);
                 }
@@ -544,7 +543,7 @@ impl Device {
     /// State, homing, faults, saturation, staleness, scene.
     pub fn status(&self) -> Status {
         let g = self.shared.lock();
-        let s = g.sample.unwrap_or_else(empty_sample).state;
+        let s = self.sample().state;
         Status {
             state: s.state,
             homed: s.flags & FLAG_HOMED != 0,
@@ -693,7 +692,7 @@ fn io_thread(
         // The newest force (or the move's) and the newest scene.
         let (force, scene) = {
             let mut g = shared.lock();
-            let last = g.sample.map(|s| s.state);
+            let last = shared.sample.load().map(|s| s.state);
             // (force, when the application set it).
             let mut force = None;
             if let (Some(m), Some(s)) = (&g.moving, last) {
@@ -732,9 +731,9 @@ fn io_thread(
         let TickOut {
             state,
             telemetry,
-            advanced,
+            advanced_ticks,
         } = backend.tick()?;
-        ticks += advanced;
+        ticks += advanced_ticks;
         let now = Instant::now();
         {
             let mut g = shared.lock();
@@ -756,7 +755,6 @@ fn io_thread(
                 received: now,
                 ticks,
             });
-            g.sample = sample;
             shared.sample.store(sample);
             push_ring(&mut g.published, now);
             let calls = shared.force_calls.load(Ordering::Acquire);

@@ -791,6 +791,22 @@ impl App {
         self.haptic
     }
 
+    /// The `State` a device streams with this tick's telemetry: the
+    /// [`App::haptic_state`] while an application mode (force command,
+    /// local model) is Active, else none.
+    pub fn streamed_state(&self) -> Option<HapticState> {
+        matches!(self.state(), State::Active(s) if s.is_streaming()).then_some(self.haptic)
+    }
+
+    /// The fault the controller is in, as the wire reports it (code,
+    /// detail), if any.
+    pub fn fault_report(&self) -> Option<(FaultCode, u16)> {
+        match self.state() {
+            State::Fault(kind) => Some((kind.code(), kind.detail())),
+            _ => None,
+        }
+    }
+
     /// The configuration (with the run-time parameters applied).
     pub fn config(&self) -> &Config {
         &self.config

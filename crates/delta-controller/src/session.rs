@@ -39,7 +39,7 @@ use delta_proto::{
 use crate::app::App;
 use crate::config::{Config, ConfigError};
 use crate::stages::{Stage, StageClock};
-use delta_proto::{StateId, Strategy};
+use delta_proto::{FaultCode, StateId};
 
 /// Firmware version reported in `HelloReply` (this crate's version).
 pub const FIRMWARE_VERSION: [u8; 3] = [0, 2, 0];
@@ -125,6 +125,24 @@ fn is_older(seq: u32, last: u32) -> bool {
     (seq.wrapping_sub(last) as i32) < 0
 }
 
+/// The device's rule for `Fault` events, shared by [`Session`] and the
+/// STM32 board: one event when the controller enters Fault or its fault
+/// changes (an emergency stop replaces any other), none while it stays.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FaultEvents {
+    reported: Option<(FaultCode, u16)>,
+}
+
+impl FaultEvents {
+    /// The fault to report after a tick that left the controller in
+    /// `fault` ([`App::fault_report`]), if it is news.
+    pub fn update(&mut self, fault: Option<(FaultCode, u16)>) -> Option<(FaultCode, u16)> {
+        let news = fault.filter(|_| fault != self.reported);
+        self.reported = fault;
+        news
+    }
+}
+
 /// What to do with an acknowledged command of sequence number `seq`
 /// ([`Acks::check`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -198,8 +216,8 @@ pub struct Session {
     acks: Acks<DeviceMsg>,
     stats: SessionStats,
     watchdog_fired: bool,
-    /// Free running: the fault last reported (code, detail).
-    reported_fault: Option<(delta_proto::FaultCode, u16)>,
+    /// Free running: the `Fault` events.
+    fault_events: FaultEvents,
     telemetry_every: u32,
     ticks_to_telemetry: u32,
 }
@@ -223,7 +241,7 @@ impl Session {
             acks: Acks::new(),
             stats: SessionStats::default(),
             watchdog_fired: false,
-            reported_fault: None,
+            fault_events: FaultEvents::default(),
             telemetry_every: 1,
             ticks_to_telemetry: 0,
         })
@@ -251,32 +269,18 @@ impl Session {
         let out = self.app.tick_staged(now_us, frame, &mut PortClock(port));
         port.tick_done(out.telemetry.state);
         self.stats.ticks = self.stats.ticks.saturating_add(1);
-        let fault = match self.app.state() {
-            crate::State::Fault(kind) => Some((kind.code(), kind.detail())),
-            _ => None,
-        };
-        if let Some((code, detail)) = fault.filter(|_| fault != self.reported_fault) {
+        if let Some((code, detail)) = self.fault_events.update(self.app.fault_report()) {
             Self::send_msg(port, &DeviceMsg::Fault { code, detail });
         }
-        self.reported_fault = fault;
         if self.ticks_to_telemetry == 0 {
             self.ticks_to_telemetry = self.telemetry_every;
-            if self.is_application_mode() {
-                Self::send_msg(port, &DeviceMsg::State(self.app.haptic_state()));
+            if let Some(state) = self.app.streamed_state() {
+                Self::send_msg(port, &DeviceMsg::State(state));
             }
             Self::send_msg(port, &DeviceMsg::Telemetry(out.telemetry));
         }
         self.ticks_to_telemetry -= 1;
         out.actuation
-    }
-
-    /// True while an application mode (force command, local model) is
-    /// Active: the ticks then send `State`.
-    fn is_application_mode(&self) -> bool {
-        matches!(
-            self.app.state(),
-            crate::State::Active(Strategy::ForceCommand | Strategy::LocalModel)
-        )
     }
 
     /// The controller.
@@ -476,9 +480,7 @@ impl Session {
             seq,
             actuation: out.actuation,
         };
-        let state = self
-            .is_application_mode()
-            .then(|| DeviceMsg::State(self.app.haptic_state()));
+        let state = self.app.streamed_state().map(DeviceMsg::State);
         for msg in [Some(actuation), state, Some(DeviceMsg::Telemetry(out.telemetry))]
             .into_iter()
             .flatten()

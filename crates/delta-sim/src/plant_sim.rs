@@ -515,11 +515,6 @@ impl PlantSim {
         Ok(())
     }
 
-    /// The electrical faults in effect.
-    pub fn faults(&self) -> PlantFaults {
-        self.faults
-    }
-
     /// The drive that best represents voltages `u_v`
     /// ([`DeviceSpec::voltage_to_duty`]: rounded, clamped, NaN → 0).
     pub fn actuation_for_voltage(&self, u_v: &Vector3<f64>) -> Actuation {

@@ -111,11 +111,10 @@ mod app {
 
     use delta_board_logic::monitor::{BoardConditions, BoardFault, Freshness, HeldButton};
     use delta_board_logic::port::{Decimator, HostPort, Port};
-    use delta_controller::session::{AckVerdict, Acks};
-    use delta_controller::{App, Config, Device, FaultKind, OverrunDetection, State};
+    use delta_controller::session::{AckVerdict, Acks, FaultEvents};
+    use delta_controller::{App, Config, Device, FaultKind, OverrunDetection};
     use delta_proto::{
-        encode_device, Command, DeviceSpec, FaultCode, HostDecoder, HostMsg, ProtoError, StateId, Strategy,
-        MAX_FRAME,
+        encode_device, Command, DeviceSpec, HostDecoder, HostMsg, ProtoError, StateId, MAX_FRAME,
     };
     use rtic_sync::channel::{Receiver, Sender};
     use rtic_sync::make_channel;
@@ -207,8 +206,8 @@ mod app {
         /// Ticks to the next telemetry record (its period follows the
         /// host port).
         decimation: Decimator,
-        /// The fault last reported to the host (code, detail).
-        reported_fault: Option<(FaultCode, u16)>,
+        /// The `Fault` events sent to the host.
+        fault_events: FaultEvents,
     }
 
     #[shared]
@@ -480,7 +479,7 @@ mod app {
                     overran: false,
                     out: out_tick,
                     decimation: Decimator::new(),
-                    reported_fault: None,
+                    fault_events: FaultEvents::default(),
                 },
                 out_cmd,
                 out_rx,
@@ -551,15 +550,7 @@ mod app {
                 app.report_condition(board_fault_kind(f));
             }
             let telemetry = d.poll_tick(now_us).telemetry;
-            let fault = match d.app().state() {
-                State::Fault(kind) => Some((kind.code(), kind.detail())),
-                _ => None,
-            };
-            let application = matches!(
-                d.app().state(),
-                State::Active(Strategy::ForceCommand | Strategy::LocalModel)
-            );
-            (telemetry, fault, application.then(|| d.app().haptic_state()))
+            (telemetry, d.app().fault_report(), d.app().streamed_state())
         });
 
         // The output gate: in Fault every leg's channel is forced low at
@@ -578,10 +569,9 @@ mod app {
         // changes (an emergency stop replaces any other). Logged by
         // `telemetry` (no logging in the tick: the logger's code has panic
         // paths of its own).
-        if let Some((code, detail)) = fault.filter(|_| fault != t.reported_fault) {
+        if let Some((code, detail)) = t.fault_events.update(fault) {
             send_or_count(&mut t.out, Outgoing::Fault(code, detail));
         }
-        t.reported_fault = fault;
         if t.decimation.due(HOST_PORT.get().telemetry_decimation()) {
             if let Some(state) = haptic {
                 send_or_count(&mut t.out, Outgoing::State(state));

@@ -51,12 +51,14 @@ use std::collections::VecDeque;
 use std::fmt;
 use std::str::FromStr;
 
-use delta_core::nalgebra::Vector3;
 use delta_proto::{Actuation, Command, DeviceSpec, SensorFrame};
 use delta_sim::{NoiseSource, PlantFaults};
 
 /// Recovery attempts after device faults in one run.
 pub const MAX_RECOVERIES: u32 = 3;
+
+/// Wait before a refused `ClearFault` of a recovery is sent again, s.
+pub const CLEAR_RETRY_S: f64 = 0.05;
 
 /// When events start when `@START_S` is left out, s after activation.
 pub const DEFAULT_START_S: f64 = 0.6;
@@ -576,11 +578,6 @@ impl Injection {
         }
     }
 
-    /// The faults.
-    pub fn spec(&self) -> &FaultSpec {
-        &self.spec
-    }
-
     fn active(&self, t_s: Option<f64>) -> impl Iterator<Item = &Fault> {
         let period = self.period_s;
         self.spec
@@ -679,12 +676,6 @@ impl Injection {
         }
         out
     }
-}
-
-/// The force the device puts on the user's hand, N: the true force in the
-/// sensor between the handle and the platform (what the hand holds).
-pub fn user_force_n(measured_force_n: &Vector3<f64>) -> f64 {
-    measured_force_n.norm()
 }
 
 #[cfg(test)]
