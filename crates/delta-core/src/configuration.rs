@@ -35,41 +35,6 @@ pub struct LegState<T> {
     pub cos_phi: T,
 }
 
-impl<T: Real> LegState<T> {
-    /// The leg coordinates q_i = (θ_i1, θ_i2, θ_i3), rad (θ_i2 ∈ (−π, π],
-    /// θ_i3 ∈ [−π/2, π/2]), `theta1_rad` being the actuated angle. Two
-    /// arctangents: offline (reports, tests), not needed by the tick.
-    pub fn q_rad(&self, theta1_rad: T) -> Vector3<T> {
-        Vector3::new(
-            theta1_rad,
-            self.sin_q[1].atan2(self.cos_q[1]),
-            self.sin_q[2].atan2(self.cos_q[2]),
-        )
-    }
-
-    /// J_i = ∂O_i5/∂q_i (3.7.8) of leg `leg`, m/rad, base frame: maps the
-    /// leg rates to the velocity of the rod midpoint (the platform
-    /// velocity). In the leg frame its columns are (0, −a_1 cos θ_i1 −
-    /// a_2 cos θ_i3 cos φ, −a_1 sin θ_i1 − a_2 cos θ_i3 sin φ),
-    /// a_2 cos θ_i3 (0, −cos φ, −sin φ) and a_2 (cos θ_i3, sin φ sin θ_i3,
-    /// −cos φ sin θ_i3). Control tick capable (no trigonometry).
-    pub fn jacobian(&self, g: &Geometry<T>, leg: usize) -> Matrix3<T> {
-        let (a1, a2) = (g.lower_arm_m, g.rod_m);
-        let (s1, c1) = (self.sin_q[0], self.cos_q[0]);
-        let (s3, c3) = (self.sin_q[2], self.cos_q[2]);
-        let (sp, cp) = (self.sin_phi, self.cos_phi);
-        let z = T::zero();
-        let col1 = Vector3::new(z, -cp, -sp) * (a2 * c3);
-        let col0 = Vector3::new(z, col1.y - a1 * c1, col1.z - a1 * s1);
-        let col2 = Vector3::new(c3, sp * s3, -cp * s3) * a2;
-        let mut j = Matrix3::zeros();
-        for (k, col) in [col0, col1, col2].iter().enumerate() {
-            j.set_column(k, &from_leg_frame(leg, col));
-        }
-        j
-    }
-}
-
 /// The base-frame axes on which the rod's motion shows its passive rates:
 /// e_φ = R_i (0, −cos φ, −sin φ) (∂n/∂φ = cos θ_i3 e_φ) and the leg's x
 /// axis e_x = R_i (1, 0, 0) (∂n/∂θ_i3 · e_x = cos θ_i3).
@@ -239,31 +204,13 @@ impl<T: Real> Configuration<T> {
         Ok([self.leg(g, 0)?, self.leg(g, 1)?, self.leg(g, 2)?])
     }
 
-    /// Φ_i = ∂q_i/∂θ, the map from the actuated rates to the rates of leg
-    /// `leg`'s coordinates, in closed form: with u̇_i = (J − ∂O_i2/∂θ_i1 e_iᵀ) θ̇
-    /// and the rod's rates read off u̇_i = a_2 ṅ, φ̇ = u̇_i·e_φ/(a_2 cos θ_i3)
+    /// (∂φ_i/∂θ, ∂θ_i3/∂θ) as vectors: the passive rows of Φ_i = ∂q_i/∂θ,
+    /// the map from the actuated rates to the rates of leg `leg`'s
+    /// coordinates q_i = (θ_i1, θ_i2, θ_i3) (rows e_iᵀ, φ̇-row − e_iᵀ,
+    /// θ̇_i3-row), in closed form: with u̇_i = (J − ∂O_i2/∂θ_i1 e_iᵀ) θ̇ and
+    /// the rod's rates read off u̇_i = a_2 ṅ, φ̇ = u̇_i·e_φ/(a_2 cos θ_i3)
     /// with e_φ = R_i (0, −cos φ, −sin φ) and θ̇_i3 = u̇_i·e_x/(a_2 cos θ_i3)
-    /// with e_x = R_i (1, 0, 0); rows e_iᵀ, φ̇-row − e_iᵀ, θ̇_i3-row. No
-    /// solve. Control tick.
-    pub fn leg_map(&self, g: &Geometry<T>, leg: usize) -> Result<Matrix3<T>, KinematicsError> {
-        let state = self.leg(g, leg)?;
-        Ok(self.leg_map_of(g, leg % LEGS, &state))
-    }
-
-    /// [`Configuration::leg_map`] for an already computed [`LegState`].
-    pub fn leg_map_of(&self, g: &Geometry<T>, leg: usize, state: &LegState<T>) -> Matrix3<T> {
-        let (phi_row, theta3_row) = self.passive_rows(g, leg, state);
-        let mut p = Matrix3::zeros();
-        p[(0, leg)] = T::one();
-        for col in 0..LEGS {
-            p[(1, col)] = phi_row[col];
-            p[(2, col)] = theta3_row[col];
-        }
-        p[(1, leg)] -= T::one();
-        p
-    }
-
-    /// (∂φ_i/∂θ, ∂θ_i3/∂θ) as vectors (see [`Configuration::leg_map`]).
+    /// with e_x = R_i (1, 0, 0). No solve. Control tick.
     pub(crate) fn passive_rows(
         &self,
         g: &Geometry<T>,
@@ -278,11 +225,6 @@ impl<T: Real> Configuration<T> {
         phi_row[leg] -= g.lower_arm_m * s.cos_q[1] * k;
         let theta3_row = self.jacobian.tr_mul(&e_x) * k;
         (phi_row, theta3_row)
-    }
-
-    /// [`Configuration::leg_map`] of the three legs.
-    pub fn leg_maps(&self, g: &Geometry<T>) -> Result<[Matrix3<T>; LEGS], KinematicsError> {
-        Ok([self.leg_map(g, 0)?, self.leg_map(g, 1)?, self.leg_map(g, 2)?])
     }
 
     /// θ̇ = J⁻¹ ẋ (3.7.4), rad/s, without a solve: J = U⁻¹ diag(u_i·∂O_i2/∂θ_i1),

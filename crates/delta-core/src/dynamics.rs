@@ -51,7 +51,7 @@
 //! the `_at` variants take the tick's [`Configuration`] instead. All of them
 //! are allocation-free and usable in the control tick; the 3×3 model is in
 //! closed form (no leg solves: the passive rates follow from the rod
-//! directions, see [`Configuration::leg_map`]; gravity from the platform's
+//! directions, see Φ_i (`Configuration::passive_rows`); gravity from the platform's
 //! height, see [`DeltaModel::gravity_at`]).
 //!
 //! # Example
@@ -516,7 +516,7 @@ impl<T: Real> DeltaModel<T> {
     /// (A = (m_r d² + I_rx) cos²θ_3 + I_rz sin²θ_3, B = m_r a_1 d cos θ_2 cos θ_3,
     /// D = m_r a_1 d sin θ_2 sin θ_3) and velocity terms
     /// C_p = Ṁ_p ṗ − ½ ∂(ṗᵀ M_p ṗ)/∂p; the rows of ∂p/∂θ are e_iᵀ and the
-    /// rod's rows of [`Configuration::leg_map`], so M = Σ Φ_pᵀ M_p Φ_p + m_p JᵀJ
+    /// rod's rows of Φ_i (`Configuration::passive_rows`), so M = Σ Φ_pᵀ M_p Φ_p + m_p JᵀJ
     /// and C = Σ Φ_pᵀ (M_p p̈⁰ + C_p) + m_p Jᵀ ẍ⁰ are a few outer products.
     fn mass_and_bias(
         &self,
@@ -634,7 +634,8 @@ impl<T: Real> DeltaModel<T> {
         cfg.jacobian.tr_mul(&cfg.jacobian) * self.inertia.platform_mass_kg
     }
 
-    /// M's share of leg `leg` (0-2), Φ_iᵀ M_i Φ_i, kg·m², at a
+    /// M's share of leg `leg` (0-2), Φ_iᵀ M_i Φ_i with M_i of (4.1.14), in
+    /// M of (4.3.1), kg·m², at a
     /// [`Configuration`], in the closed form of [`DeltaModel::mass_matrix_at`]
     /// (the same terms, summed separately: equal to it within rounding).
     /// `Singular` when the leg's rods are along the joint axis. Control tick
@@ -769,7 +770,7 @@ impl<T: Real> DeltaModel<T> {
 
     /// M, C, G and Jᵀ of (4.3.1) at a [`Configuration`], in closed form:
     /// the leg maps Φ_i from the rod directions
-    /// ([`Configuration::leg_map`]), M = Σ Φ_iᵀ M_i Φ_i + m_p JᵀJ,
+    /// (Φ_i (`Configuration::passive_rows`)), M = Σ Φ_iᵀ M_i Φ_i + m_p JᵀJ,
     /// C = Σ Φ_iᵀ (M_i q̈_i⁰ + C_i) + m_p Jᵀ ẍ⁰ with the platform and leg
     /// accelerations at θ̈ = 0 (ẍ⁰ = U⁻¹ r from the twice-differentiated
     /// closure, q̈_i⁰ projected from the rod's acceleration), G of

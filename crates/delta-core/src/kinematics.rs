@@ -108,8 +108,9 @@ pub fn sphere_centre_sc<T: Real>(g: &Geometry<T>, leg: usize, sin_theta: T, cos_
     from_leg_frame(leg, &local)
 }
 
-/// The three sphere centres c_i (see [`sphere_centre`]) from the sines and
-/// cosines of the actuated angles, m. Control tick.
+/// The three sphere centres c_i (see [`sphere_centre`]; the spheres of
+/// (3.5.1)-(3.5.3)) from the sines and cosines of the actuated angles, m.
+/// Control tick.
 pub fn sphere_centres<T: Real>(
     g: &Geometry<T>,
     sin_theta: &Vector3<T>,
@@ -306,8 +307,8 @@ pub fn forward_kinematics_roots<T: Real>(
     }
 }
 
-/// The forward kinematics of the control tick from the sphere centres
-/// ([`sphere_centres`], from the tick's sines and cosines): the root
+/// The forward kinematics (3.5.1)-(3.5.24) of the control tick from the
+/// sphere centres ([`sphere_centres`], from the tick's sines and cosines): the root
 /// nearest `previous` (the last estimate, for continuity), or the physical
 /// root without one, refined by Newton steps (two in f32, whose closed form
 /// loses digits; one in f64, whose closed form is good to ~10⁻¹³ m, and
@@ -333,7 +334,7 @@ pub fn forward_kinematics_of_centres<T: Real>(
     }
 }
 
-/// The physical forward-kinematics root of `theta`, rad (the first of
+/// The physical forward-kinematics root (3.5.24) of `theta`, rad (the first of
 /// [`forward_kinematics_roots`], the same value), computed as the tick
 /// does: each sine once, the closed form, only that root refined. No
 /// iterative fallback (see [`forward_kinematics`] for one). Control tick.
@@ -418,7 +419,7 @@ fn refine_fk<T: Real>(g: &Geometry<T>, c: &[Vector3<T>; LEGS], x0: Vector3<T>, s
     let half = real::<T>(0.5);
     let mut x = x0;
     for _ in 0..steps {
-        let u = [x - c[0], x - c[1], x - c[2]];
+        let u = crate::jacobian::rod_vectors(&x, c);
         let r = Vector3::new(
             u[0].norm_squared() - a2sq,
             u[1].norm_squared() - a2sq,
