@@ -36,6 +36,10 @@ fn power_up(max_step_s: f64) -> PlantSim {
 /// activation time.
 fn closed_loop_drive() -> (Vec<Actuation>, f64) {
     let mut app = App::new(pil_config()).unwrap();
+    let period_us = app.config().period_us();
+    let period_s = period_us as f64 * 1e-6;
+    // 1.5 s of the recorded run after activation.
+    let active_ticks = (1.5 / period_s).round() as u64;
     let mut sim = power_up(DEFAULT_MAX_STEP_S);
     let mut user = FromActivation::new(ScriptedPush::section_7_1());
     let mut drive = Vec::new();
@@ -43,16 +47,16 @@ fn closed_loop_drive() -> (Vec<Actuation>, f64) {
     // Nothing moves until the host asks: home.
     app.handle(&Command::Home).unwrap();
     for k in 0..20_000u64 {
-        let out = app.tick(k * 1000, &sim.sensors());
+        let out = app.tick(k * period_us, &sim.sensors());
         if enabled.is_none() && out.telemetry.state == StateId::Idle {
             app.handle(&Command::SelectStrategy(Strategy::Impedance)).unwrap();
             app.handle(&Command::Enable).unwrap();
             enabled = Some(k + 1);
-            user.t0_s = (k + 1) as f64 * 1e-3;
+            user.t0_s = (k + 1) as f64 * period_s;
         }
         sim.step(&out.actuation, &mut user).unwrap();
         drive.push(out.actuation);
-        if enabled.is_some_and(|e| k >= e + 1500) {
+        if enabled.is_some_and(|e| k >= e + active_ticks) {
             break;
         }
     }

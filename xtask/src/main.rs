@@ -46,6 +46,26 @@ fn cargo() -> String {
     std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
 }
 
+/// Runs `cargo ARGS` in `dir` (a firmware board: its own cargo workspace,
+/// with its own target directory), echoing the command when `echo`.
+fn cargo_in(dir: &str, args: &[&str], echo: bool) -> Result<(), String> {
+    let cargo = cargo();
+    if echo {
+        println!("    $ (cd {dir} && {cargo} {})", args.join(" "));
+    }
+    let status = Command::new(&cargo)
+        .args(args)
+        .current_dir(dir)
+        .env_remove("CARGO_TARGET_DIR")
+        .status()
+        .map_err(|e| format!("cannot start cargo in {dir}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("`cargo {}` in {dir} failed ({status})", args.join(" ")))
+    }
+}
+
 /// Installs the cross target and components when rustup is there and they are missing.
 fn ensure_toolchain() -> Result<(), String> {
     let Some(installed) = output("rustup", &["target", "list", "--installed"]) else {
@@ -162,25 +182,12 @@ fn ensure_chromium() {
 }
 
 /// Builds (and lints) a firmware board; each is its own cargo workspace.
-fn firmware(cargo: &str, board: &str) -> Result<(), String> {
+fn firmware(board: &str) -> Result<(), String> {
     let dir = format!("firmware/{board}");
     say(&format!(
         "firmware board {board}: clippy and release build ({dir})"
     ));
-    let in_dir = |args: &[&str]| -> Result<(), String> {
-        println!("    $ (cd {dir} && {cargo} {})", args.join(" "));
-        let status = Command::new(cargo)
-            .args(args)
-            .current_dir(&dir)
-            .env_remove("CARGO_TARGET_DIR")
-            .status()
-            .map_err(|e| format!("cannot start cargo in {dir}: {e}"))?;
-        if status.success() {
-            Ok(())
-        } else {
-            Err(format!("`cargo {}` in {dir} failed ({status})", args.join(" ")))
-        }
-    };
+    let in_dir = |args: &[&str]| cargo_in(&dir, args, true);
     in_dir(&["fmt", "--all", "--check"])?;
     in_dir(&["clippy", "--release", "--", "-D", "warnings"])?;
     in_dir(&["build", "--release"])?;
@@ -265,8 +272,8 @@ fn test() -> Result<(), String> {
         ],
     )?;
     run(&cargo, &["build", "-p", "delta-controller", "--target", THUMB])?;
-    firmware(&cargo, "stm32f407")?;
-    firmware(&cargo, "qemu")?;
+    firmware("stm32f407")?;
+    firmware("qemu")?;
     say("workspace tests (cargo test), including processor-in-the-loop under QEMU and headless Chromium");
     run(&cargo, &["test", "--workspace"])?;
     peer_comparison(&cargo)?;

@@ -35,11 +35,11 @@ const STAGES: [&str; 3] = ["estimation", "law", "output"];
 const BOARDS: [&str; 2] = ["stm32f407", "qemu"];
 
 /// The targets (instructions, bytes).
-const IMPEDANCE_MAX: u64 = 6_000;
-const STRATEGY_MAX: u64 = 10_000;
-const HOMING_MAX: u64 = 15_000;
-const FLASH_MAX: u64 = 128 * 1024;
-const RAM_MAX: u64 = 32 * 1024;
+const IMPEDANCE_MAX_INSTRUCTIONS: u64 = 6_000;
+const STRATEGY_MAX_INSTRUCTIONS: u64 = 10_000;
+const HOMING_MAX_INSTRUCTIONS: u64 = 15_000;
+const FLASH_MAX_B: u64 = 128 * 1024;
+const RAM_MAX_B: u64 = 32 * 1024;
 
 struct Options {
     json: bool,
@@ -88,25 +88,10 @@ fn note(json: bool, msg: &str) {
     }
 }
 
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
-}
-
 fn build_board(board: &str) -> Result<PathBuf, String> {
-    let dir = PathBuf::from("firmware").join(board);
-    let status = Command::new(cargo())
-        .args(["build", "--release", "--quiet"])
-        .current_dir(&dir)
-        .env_remove("CARGO_TARGET_DIR")
-        .status()
-        .map_err(|e| format!("cannot run cargo in {}: {e}", dir.display()))?;
-    if !status.success() {
-        return Err(format!(
-            "`cargo build --release` in {} failed ({status})",
-            dir.display()
-        ));
-    }
-    let elf = dir
+    let dir = format!("firmware/{board}");
+    crate::cargo_in(&dir, &["build", "--release", "--quiet"], false)?;
+    let elf = Path::new(&dir)
         .join("target/thumbv7em-none-eabihf/release")
         .join(format!("delta-firmware-{board}"));
     if elf.exists() {
@@ -117,7 +102,7 @@ fn build_board(board: &str) -> Result<PathBuf, String> {
 }
 
 /// (flash, static RAM) bytes of a 32-bit little-endian ELF image.
-pub fn elf_sizes(path: &Path) -> Result<(u64, u64), String> {
+fn elf_sizes(path: &Path) -> Result<(u64, u64), String> {
     let data = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let bad = || format!("{} is not a 32-bit little-endian ELF file", path.display());
     if data.len() < 52 || &data[..4] != b"\x7fELF" || data[4] != 1 || data[5] != 1 {
@@ -196,7 +181,7 @@ fn run_strategy(strategy: &str, o: &Options, out: &Path) -> Result<String, Strin
     let dir = out.join(strategy);
     let duration = o.duration_s.to_string();
     let rate = o.rate_hz.to_string();
-    let output = Command::new(cargo())
+    let output = Command::new(crate::cargo())
         .args(["run", "--release", "--quiet", "-p", "host-sim", "--", "run"])
         .args(["--strategy", strategy, "--scenario", "walls", "--link", "qemu"])
         .args(["--duration", &duration, "--rate-hz", &rate])
@@ -325,9 +310,9 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for name in STRATEGIES.iter().copied().chain(["homing"]) {
         let Some(v) = strategies.get(name) else { continue };
         let target = match name {
-            "impedance" => IMPEDANCE_MAX,
-            "homing" => HOMING_MAX,
-            _ => STRATEGY_MAX,
+            "impedance" => IMPEDANCE_MAX_INSTRUCTIONS,
+            "homing" => HOMING_MAX_INSTRUCTIONS,
+            _ => STRATEGY_MAX_INSTRUCTIONS,
         };
         let num = |x: &Value| x.as_u64().unwrap_or(u64::MAX);
         let max = num(&v["max"]);
@@ -355,9 +340,9 @@ pub fn run(args: &[String]) -> Result<(), String> {
         let verdict = |ok: bool| if ok { "met" } else { "MISSED" };
         if board == "stm32f407" {
             println!(
-                "{board:<10} flash {f} B (≤ {FLASH_MAX}: {}), static RAM {r} B (≤ {RAM_MAX}: {})",
-                verdict(f <= FLASH_MAX),
-                verdict(r <= RAM_MAX)
+                "{board:<10} flash {f} B (≤ {FLASH_MAX_B}: {}), static RAM {r} B (≤ {RAM_MAX_B}: {})",
+                verdict(f <= FLASH_MAX_B),
+                verdict(r <= RAM_MAX_B)
             );
         } else {
             println!("{board:<10} flash {f} B, static RAM {r} B (includes the tick-statistics buffers of the report)");

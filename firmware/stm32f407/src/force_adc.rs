@@ -56,7 +56,7 @@ const SAMPLES: usize = AXES * SCANS_PER_TICK;
 static SCANS: DmaHalfWords<SAMPLES> = DmaHalfWords::new();
 
 /// A tare further than this from mid-scale is not trusted, counts.
-pub const MAX_TARE_OFFSET: u16 = 400;
+pub const MAX_TARE_OFFSET_COUNTS: u16 = 400;
 
 /// Channels of X, Y, Z (PC1, PC2, PC4: ADC123_IN11, IN12, IN14).
 const CHANNELS: [u8; AXES] = [11, 12, 14];
@@ -181,7 +181,7 @@ impl ForceAdc {
     }
 
     /// Averages `buffers` full buffers (one tick each) and takes the mean as
-    /// the zero offsets when it lies within [`MAX_TARE_OFFSET`] of
+    /// the zero offsets when it lies within [`MAX_TARE_OFFSET_COUNTS`] of
     /// mid-scale. Returns the offsets in use and whether the tare was
     /// accepted; false also when the scans did not arrive in time. Call
     /// with the handle untouched.
@@ -198,7 +198,7 @@ impl ForceAdc {
             }
         }
         let mean = sum.map(|s| ((s + u32::from(n) / 2) / u32::from(n)) as u16);
-        let ok = tare_acceptable(mean, MAX_TARE_OFFSET);
+        let ok = tare_acceptable(mean, MAX_TARE_OFFSET_COUNTS);
         if ok {
             self.zero = mean;
         }

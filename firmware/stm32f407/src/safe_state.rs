@@ -44,7 +44,7 @@ use stm32f4xx_hal::pac;
 ///
 /// Writes to a peripheral whose clock is off are ignored (no bus fault),
 /// so every step is harmless in any state of the MCU.
-pub fn force_outputs_off() {
+fn force_outputs_off() {
     // SAFETY: single volatile register accesses. The handlers calling this
     // never return to the code they interrupted, so a read-modify-write
     // they interleave with cannot be completed against their writes; the
@@ -133,7 +133,7 @@ pub fn panic_file(record: &CrashRecord) -> Option<&'static str> {
 }
 
 /// Resets the MCU (does not return).
-pub fn reset() -> ! {
+fn reset() -> ! {
     SCB::sys_reset()
 }
 

@@ -59,8 +59,6 @@ pub struct SerialRx {
 /// Counts of one drain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Drained {
-    /// Bytes handed to the sink.
-    pub bytes: usize,
     /// Line errors seen (framing, noise, overrun), 0 or 1.
     pub line_errors: u32,
     /// The stream reported a transfer error and was restarted.
@@ -91,7 +89,7 @@ impl SerialRx {
             start_rx(&self.stream, &self.usart);
             self.reader = RingReader::new();
         }
-        out.bytes = self.reader.drain(&RX_BUF, self.stream.remaining(), sink);
+        self.reader.drain(&RX_BUF, self.stream.remaining(), sink);
         out
     }
 }
