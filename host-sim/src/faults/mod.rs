@@ -352,6 +352,14 @@ pub struct Fault {
     pub window: Window,
 }
 
+impl Fault {
+    /// True at `t_s` (s after activation; `None`: before it) with control
+    /// period `period_s`.
+    fn in_effect(&self, t_s: Option<f64>, period_s: f64) -> bool {
+        t_s.is_some_and(|t| self.window.contains(t, period_s))
+    }
+}
+
 impl fmt::Display for Fault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.kind.name())?;
@@ -580,10 +588,7 @@ impl Injection {
 
     fn active(&self, t_s: Option<f64>) -> impl Iterator<Item = &Fault> {
         let period = self.period_s;
-        self.spec
-            .faults
-            .iter()
-            .filter(move |f| t_s.is_some_and(|t| f.window.contains(t, period)))
+        self.spec.faults.iter().filter(move |f| f.in_effect(t_s, period))
     }
 
     /// The sensor readings the controller gets at `t_s` (`None`: before
@@ -593,9 +598,14 @@ impl Injection {
         let sat = self.force_saturation_counts;
         let counts = |f: f64| (f / n_per_count).round() as i32;
         let mut stuck_now = [false; 3];
-        let faults: Vec<Fault> = self.active(t_s).copied().collect();
+        let period = self.period_s;
         let mut force: [i32; 3] = frame.force_counts.map(i32::from);
-        for f in faults {
+        // By index (`Fault` is `Copy`): the body draws from `self`.
+        for k in 0..self.spec.faults.len() {
+            let f = self.spec.faults[k];
+            if !f.in_effect(t_s, period) {
+                continue;
+            }
             let i = f.index;
             match f.kind {
                 Kind::EncoderGlitch(c) | Kind::EncoderJump(c) => {
