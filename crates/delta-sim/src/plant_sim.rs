@@ -381,6 +381,11 @@ impl NoiseSource {
         z ^ (z >> 31)
     }
 
+    /// Uniform in [0, 1): 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+
     /// Uniform in (0, 1]: 53 random bits, never 0 (safe for ln).
     fn uniform_open0(&mut self) -> f64 {
         ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)

@@ -567,7 +567,8 @@ pub struct Injection {
     stuck: [Option<i32>; 3],
     delays: VecDeque<(u64, Actuation)>,
     last_arrival: u64,
-    draws: u64,
+    /// The uniform draws of the latency jitter.
+    draws: NoiseSource,
 }
 
 impl Injection {
@@ -582,7 +583,7 @@ impl Injection {
             stuck: [None; 3],
             delays: VecDeque::new(),
             last_arrival: 0,
-            draws: seed,
+            draws: NoiseSource::new(seed),
         }
     }
 
@@ -647,12 +648,7 @@ impl Injection {
 
     /// Uniform in [0, 1) (SplitMix64).
     fn uniform(&mut self) -> f64 {
-        self.draws = self.draws.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.draws;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64) / ((1u64 << 53) as f64)
+        self.draws.uniform()
     }
 
     /// The drive the plant receives at plant tick `tick` (time `t_s`) when

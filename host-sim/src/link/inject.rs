@@ -11,6 +11,7 @@ use std::io::{self, Read, Write};
 use std::sync::{Arc, Mutex};
 
 use delta_proto::{decode_frame, HostMsg};
+use delta_sim::NoiseSource;
 
 use crate::client::Transport;
 
@@ -56,22 +57,20 @@ impl Injected {
     }
 }
 
-/// SplitMix64.
-#[derive(Debug, Clone, Copy, Default)]
-struct Draw(u64);
+/// The random faults' draws (SplitMix64, [`NoiseSource`]).
+#[derive(Debug, Clone)]
+struct Draw(NoiseSource);
+
+impl Default for Draw {
+    fn default() -> Self {
+        Self(NoiseSource::new(0))
+    }
+}
 
 impl Draw {
-    /// True with probability `p`.
+    /// True with probability `p` (no draw when `p` ≤ 0).
     fn chance(&mut self, p: f64) -> bool {
-        if p <= 0.0 {
-            return false;
-        }
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64) / ((1u64 << 53) as f64) < p
+        p > 0.0 && self.0.uniform() < p
     }
 }
 
@@ -132,7 +131,7 @@ pub struct Plan {
 impl Plan {
     /// Seeds the generator of the random faults.
     pub fn seed(&mut self, seed: u64) {
-        self.draw = Draw(seed);
+        self.draw = Draw(NoiseSource::new(seed));
     }
 
     /// Applies the random faults and the command loss to one host → device
