@@ -27,6 +27,7 @@ use delta_proto::{
 };
 
 use crate::error::ApiError;
+use crate::stats::Histogram;
 use delta_link::{Clocked, LinkError, LinkInfo, TickOut};
 
 /// Generous deadline of the calls that wait for the device (homing takes
@@ -147,6 +148,8 @@ struct Shared {
     force_calls: AtomicU64,
     /// The I/O thread stopped (the cause is in `inner`).
     stopped: AtomicBool,
+    /// The round trip of every force command echoed since the open.
+    round_trips: Histogram,
 }
 
 impl Shared {
@@ -227,6 +230,7 @@ impl Device {
             force: AtomicCell::new(None),
             force_calls: AtomicU64::new(0),
             stopped: AtomicBool::new(false),
+            round_trips: Histogram::new(),
         });
         let (tx, rx) = mpsc::channel();
         let period = Duration::from_micros(info.period_us);
@@ -585,6 +589,18 @@ impl Device {
         })
     }
 
+    /// The round trip of every force command echoed since the open
+    /// (quantiles to the 50 µs of [`crate::stats::BUCKET_US`]).
+    pub fn latency_since_open(&self) -> Option<Latency> {
+        let h = &self.shared.round_trips;
+        Some(Latency {
+            count: usize::try_from(h.count()).unwrap_or(usize::MAX),
+            median_s: h.quantile(0.5)?.as_secs_f64(),
+            p99_s: h.quantile(0.99)?.as_secs_f64(),
+            max_s: h.max().as_secs_f64(),
+        })
+    }
+
     /// Motors off, session ended, I/O thread joined. Also on drop.
     pub fn close(mut self) -> Result<(), ApiError> {
         self.shutdown()
@@ -740,6 +756,7 @@ fn io_thread(
                     sent.pop_front();
                     if s == state.command_seq {
                         push_ring(&mut g.latencies, now - t);
+                        shared.round_trips.record(now - t);
                     }
                 }
             }

@@ -45,6 +45,7 @@
 pub mod device;
 pub mod error;
 pub mod open;
+pub mod stats;
 pub mod wall_study;
 
 pub use delta_link::{Clocked, LinkError, LinkInfo, LinkSpec, SimUser, TickOut};

@@ -381,5 +381,26 @@ fn close_device(id: c_char) -> c_int {
     if let Some(r) = regulation {
         r.stop();
     }
+    if std::env::var_os(STATS_ENV).is_some() {
+        report_stats(&device);
+    }
     ret(api(device.enable_force(false)))
+}
+
+/// Set (to anything) to have `dhdClose` print the session's round trip
+/// and the I/O thread's priority to stderr (`docs/applications-sdk.md`,
+/// the load measurement).
+pub const STATS_ENV: &str = "DELTA_HAPTICS_STATS";
+
+fn report_stats(device: &Device) {
+    match device.latency_since_open() {
+        Some(l) => eprintln!(
+            "delta-haptics stats: round trip of {} force commands: median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            l.count,
+            l.median_s * 1e3,
+            l.p99_s * 1e3,
+            l.max_s * 1e3
+        ),
+        None => eprintln!("delta-haptics stats: no force command was echoed"),
+    }
 }
