@@ -141,7 +141,9 @@ fn number_after(text: &str, key: &str) -> Option<f64> {
 }
 
 struct Run {
+    /// Faults of the streaming watchdog (`LinkLost`).
     faults: u32,
+    other_faults: u32,
     silence_ms: u64,
     late: u64,
     median_ms: f64,
@@ -177,7 +179,8 @@ fn run_once(exe: &Path, a: &Args) -> Run {
     let text = format!("{out}{err}");
     print!("{text}");
     Run {
-        faults: stats.session.link_watchdog,
+        faults: u32::try_from(stats.link_lost_faults).unwrap_or(u32::MAX),
+        other_faults: u32::try_from(stats.faults - stats.link_lost_faults).unwrap_or(u32::MAX),
         silence_ms: stats.max_host_silence_ticks,
         late: stats.late,
         median_ms: number_after(&text, "median").unwrap_or(f64::NAN),
@@ -204,8 +207,9 @@ fn main() {
     for k in 1..=a.runs {
         let r = run_once(&exe, &a);
         println!(
-            "run {k}: faults {} | longest host silence {} ms | round trip median {:.3} p99 {:.3} max {:.3} ms | device late ticks {} | {}",
+            "run {k}: watchdog faults {} (other faults {}) | longest host silence {} ms | round trip median {:.3} p99 {:.3} max {:.3} ms | device late ticks {} | {}",
             r.faults,
+            r.other_faults,
             r.silence_ms,
             r.median_ms,
             r.p99_ms,

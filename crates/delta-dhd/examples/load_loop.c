@@ -5,6 +5,7 @@
  * Usage: load_loop SECONDS WATCHDOG (WATCHDOG: dhdSetWatchdog's value in
  * units of 125 us; 255 is CHAI3D's, 31.875 ms). Prints the iterations and
  * the failed calls; exit 0 (PASS) when every call succeeded. */
+#define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>

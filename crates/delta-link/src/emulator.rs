@@ -88,6 +88,11 @@ pub struct EmulatorStats {
     /// device's link watchdog was armed (Active): the host's stalls as the
     /// device sees them.
     pub max_host_silence_ticks: u64,
+    /// Times the device entered its fault state.
+    pub faults: u64,
+    /// Of those, faults of its link watchdog (`LinkLost`: the host was
+    /// silent for the streaming or link timeout while Active).
+    pub link_lost_faults: u64,
     /// The protocol session's counters.
     pub session: SessionStats,
 }
@@ -247,6 +252,8 @@ fn run(
     let mut silence = 0u64;
     // Ticks since the connected host's last byte (None: it sent none yet).
     let mut since_host: Option<u64> = None;
+    // The device was in its fault state at the previous tick.
+    let mut faulted = false;
     while !stop.load(Ordering::Acquire) {
         out.peer = port.has_peer();
         // What the host sent since the last tick.
@@ -296,6 +303,17 @@ fn run(
         }
         let frame = plant.sensors();
         let actuation = session.tick_free(stats.ticks * period_us, &frame, &mut out);
+        let fault = match session.app().state() {
+            delta_controller::state::State::Fault(kind) => Some(kind),
+            _ => None,
+        };
+        if let (Some(kind), false) = (fault, faulted) {
+            stats.faults += 1;
+            if kind == delta_controller::FaultKind::LinkLost {
+                stats.link_lost_faults += 1;
+            }
+        }
+        faulted = fault.is_some();
         plant.step(&actuation, &mut NoUser)?;
         stats.ticks += 1;
         stats.sent_bytes += out.flush(&mut port).map_err(io_err)?;
