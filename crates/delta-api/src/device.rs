@@ -4,22 +4,32 @@
 //! shared state (cheap, never waiting for the link), except the commands,
 //! which wait for the device's acknowledgement.
 //!
-//! The hot calls (`sample`, `position`, `velocity`, `force`,
-//! `set_force`, …) take no lock the I/O thread takes: the newest sample and
-//! the newest force are sequence-locked cells (`crossbeam_utils::AtomicCell`:
-//! a read never blocks the writer). An application spinning on them at
-//! millions of calls a second (the SDK's loops do) cannot starve the I/O
-//! thread of a mutex, which against a free-running device would starve its
-//! link watchdog.
+//! The hot path (`sample`, `position`, `velocity`, `force`, `set_force`,
+//! …, and the I/O thread's every tick) takes no lock and allocates
+//! nothing: the newest sample and the newest force are
+//! [`crate::stats::Latest`] cells (the I/O thread's stores and loads never
+//! wait: a reader or writer descheduled mid-copy holds one slot, the I/O
+//! thread uses another, or keeps the previous force for a tick), the loop statistics are
+//! atomic rings ([`crate::stats::Ring`]), moves and scenes reach the I/O
+//! thread as requests. An application spinning at millions of calls a
+//! second (the SDK's loops do), or descheduled by a loaded host, cannot
+//! hold up the I/O thread, which against a free-running device feeds its
+//! streaming watchdog. (`crossbeam_utils::AtomicCell`, used before, lets a
+//! reader whose optimistic read failed take the cell's write lock: a
+//! reader preempted there stalled the I/O thread's next store.)
+//!
+//! Against a free-running device the I/O thread asks for real-time
+//! priority ([`IoPriority`], `SCHED_FIFO` [`IO_PRIORITY_DEFAULT`], or
+//! [`IO_PRIORITY_ENV`]); where the system refuses, it runs at normal
+//! priority and says so once on stderr ([`Device::io_priority`]).
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
-use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crossbeam_utils::atomic::AtomicCell;
 use delta_core::nalgebra::Vector3;
 use delta_proto::haptic::{FLAG_HOMED, FLAG_SATURATED};
 use delta_proto::{
@@ -27,7 +37,7 @@ use delta_proto::{
 };
 
 use crate::error::ApiError;
-use crate::stats::Histogram;
+use crate::stats::{Histogram, Latest, Ring};
 use delta_link::{Clocked, LinkError, LinkInfo, TickOut};
 
 /// Generous deadline of the calls that wait for the device (homing takes
@@ -110,6 +120,7 @@ pub enum Mode {
     LocalModel,
 }
 
+#[derive(Clone, Copy)]
 struct Move {
     from: Vector3<f32>,
     to: Vector3<f32>,
@@ -117,20 +128,16 @@ struct Move {
     ticks: u64,
 }
 
+/// What the waits need besides the sample (rare events, set under the
+/// lock; the I/O thread never takes it on a tick).
 struct Inner {
-    /// (when, `set_force` calls so far) at each published tick.
-    force_calls: VecDeque<(Instant, u64)>,
-    published: VecDeque<Instant>,
-    latencies: VecDeque<Duration>,
-    moving: Option<Move>,
-    scene: Option<(u32, Vec<Object<f32>>)>,
     scene_refusal: Option<(u32, SceneRefusal)>,
     closing: bool,
     stopped: Option<ApiError>,
 }
 
 /// The newest force the application set, and when.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct ForceSet {
     force_n: [f32; 3],
     at: Instant,
@@ -138,18 +145,33 @@ struct ForceSet {
 
 struct Shared {
     inner: Mutex<Inner>,
+    /// Notified at every published tick (without the lock: a wait that
+    /// misses one sees the next) and at the rare events.
     changed: Condvar,
-    /// The newest sample (stored while `inner` is locked, so the waits
-    /// on `changed` see it).
-    sample: AtomicCell<Option<Sample>>,
+    /// The newest sample (one writer: the I/O thread).
+    sample: Latest<Option<Sample>>,
     /// The newest force; `force_calls` counts the `set_force` calls (the
     /// I/O thread sends a force when the count moved).
-    force: AtomicCell<Option<ForceSet>>,
+    force: Latest<Option<ForceSet>>,
     force_calls: AtomicU64,
     /// The I/O thread stopped (the cause is in `inner`).
     stopped: AtomicBool,
+    /// The time base of the rings, ns.
+    epoch: Instant,
+    /// When each tick was published (ns since `epoch`), and the
+    /// `set_force` calls so far then.
+    published_ns: Ring,
+    calls_at_publish: Ring,
+    /// Round trips of the newest force commands, ns.
+    latencies_ns: Ring,
     /// The round trip of every force command echoed since the open.
     round_trips: Histogram,
+    /// Moves asked for ([`Device::move_to`]) and ended (arrived, given up,
+    /// replaced or stopped): a move runs while they differ.
+    moves_requested: AtomicU64,
+    moves_ended: AtomicU64,
+    /// What the I/O thread's priority request gave.
+    priority: OnceLock<IoPriority>,
 }
 
 impl Shared {
@@ -161,22 +183,94 @@ impl Shared {
 enum Request {
     Command(Command, mpsc::Sender<Result<(), ApiError>>),
     Close(mpsc::Sender<Result<(), ApiError>>),
+    /// A move and its number (`moves_requested`).
+    Move(Move, u64),
+    StopMove,
+    /// A scene and its generation (the newest wins).
+    Scene(u32, Vec<Object<f32>>),
 }
 
-const RING: usize = 1024;
-
-fn push_ring<T>(q: &mut VecDeque<T>, v: T) {
-    if q.len() == RING {
-        q.pop_front();
-    }
-    q.push_back(v);
+fn ns_since(epoch: Instant, t: Instant) -> u64 {
+    u64::try_from(t.saturating_duration_since(epoch).as_nanos()).unwrap_or(u64::MAX)
 }
 
-fn rate_hz(q: &VecDeque<Instant>) -> f64 {
-    match (q.front(), q.back()) {
-        (Some(a), Some(b)) if q.len() > 1 && *b > *a => (q.len() - 1) as f64 / (*b - *a).as_secs_f64(),
-        _ => 0.0,
+/// The environment variable setting the I/O thread's real-time priority
+/// (`SCHED_FIFO` 1-99; 0: do not ask).
+pub const IO_PRIORITY_ENV: &str = "DELTA_HAPTICS_IO_PRIORITY";
+
+/// The I/O thread's `SCHED_FIFO` priority against a free-running device
+/// unless [`IO_PRIORITY_ENV`] says otherwise: above every normal thread,
+/// below the kernel's interrupt threads (50).
+pub const IO_PRIORITY_DEFAULT: i32 = 40;
+
+/// The scheduling the I/O thread got ([`Device::io_priority`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IoPriority {
+    /// `SCHED_FIFO` at this priority.
+    RealTime(i32),
+    /// Normal scheduling: the request for `SCHED_FIFO` `asked` was refused
+    /// with `errno` (`EPERM`: no `CAP_SYS_NICE` and no `RLIMIT_RTPRIO`).
+    Refused {
+        /// The priority asked for.
+        asked: i32,
+        /// The error number of the refusal.
+        errno: i32,
+    },
+    /// Normal scheduling, not asked: a lockstep device (the host paces
+    /// it; its stalls do not count against a watchdog), or
+    /// [`IO_PRIORITY_ENV`] = 0.
+    NotRequested,
+}
+
+/// Asks for `SCHED_FIFO` at `priority` for the calling thread.
+// The one foreign call of the crate.
+#[allow(unsafe_code)]
+pub fn request_real_time(priority: i32) -> IoPriority {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: a call on the calling thread's own handle with a valid
+    // parameter block.
+    let r = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+    if r == 0 {
+        IoPriority::RealTime(priority)
+    } else {
+        IoPriority::Refused {
+            asked: priority,
+            errno: r,
+        }
     }
+}
+
+/// The priority to ask for: [`IO_PRIORITY_ENV`] (clamped to 0-99) or
+/// [`IO_PRIORITY_DEFAULT`].
+fn asked_priority() -> i32 {
+    std::env::var(IO_PRIORITY_ENV)
+        .ok()
+        .and_then(|v| v.trim().parse::<i32>().ok())
+        .map_or(IO_PRIORITY_DEFAULT, |p| p.clamp(0, 99))
+}
+
+/// The I/O thread's priority request, reported once per process when
+/// refused.
+fn io_priority(paced_by_device: bool) -> IoPriority {
+    static REPORTED: std::sync::Once = std::sync::Once::new();
+    let asked = asked_priority();
+    if !paced_by_device || asked == 0 {
+        return IoPriority::NotRequested;
+    }
+    let p = request_real_time(asked);
+    if let IoPriority::Refused { asked, errno } = p {
+        REPORTED.call_once(|| {
+            eprintln!(
+                "delta-api: the I/O thread runs at normal priority: SCHED_FIFO {asked} refused ({}); \
+                 a loaded host may stall it past the device's streaming watchdog \
+                 (grant CAP_SYS_NICE or an rtprio limit: docs/applications-sdk.md)",
+                std::io::Error::from_raw_os_error(errno)
+            );
+        });
+    }
+    p
 }
 
 /// An open haptic device. See the crate documentation for an example.
@@ -216,21 +310,23 @@ impl Device {
         let info = backend.info();
         let shared = Arc::new(Shared {
             inner: Mutex::new(Inner {
-                force_calls: VecDeque::with_capacity(RING),
-                published: VecDeque::with_capacity(RING),
-                latencies: VecDeque::with_capacity(RING),
-                moving: None,
-                scene: None,
                 scene_refusal: None,
                 closing: false,
                 stopped: None,
             }),
             changed: Condvar::new(),
-            sample: AtomicCell::new(None),
-            force: AtomicCell::new(None),
+            sample: Latest::new(None),
+            force: Latest::new(None),
             force_calls: AtomicU64::new(0),
             stopped: AtomicBool::new(false),
+            epoch: Instant::now(),
+            published_ns: Ring::new(),
+            calls_at_publish: Ring::new(),
+            latencies_ns: Ring::new(),
             round_trips: Histogram::new(),
+            moves_requested: AtomicU64::new(0),
+            moves_ended: AtomicU64::new(0),
+            priority: OnceLock::new(),
         });
         let (tx, rx) = mpsc::channel();
         let period = Duration::from_micros(info.period_us);
@@ -259,6 +355,16 @@ impl Device {
     /// The link's name, board and versions.
     pub fn info(&self) -> &LinkInfo {
         &self.info
+    }
+
+    /// The scheduling the I/O thread got (real-time against a
+    /// free-running device where the system permits it).
+    pub fn io_priority(&self) -> IoPriority {
+        self.shared
+            .priority
+            .get()
+            .copied()
+            .unwrap_or(IoPriority::NotRequested)
     }
 
     fn request(&self, command: Command) -> Result<(), ApiError> {
@@ -455,7 +561,9 @@ impl Device {
         }
         let generation = self.next_generation;
         self.next_generation = self.next_generation.wrapping_add(1).max(1);
-        self.shared.lock().scene = Some((generation, objects.to_vec()));
+        self.requests
+            .send(Request::Scene(generation, objects.to_vec()))
+            .map_err(|_| self.stopped())?;
         Ok(generation)
     }
 
@@ -502,14 +610,19 @@ impl Device {
         }
         let s = self.sample();
         let ticks = ((duration_s * 1e6) / self.info.period_us as f64).ceil() as u64;
-        self.shared.lock().moving = Some(Move {
+        let id = self.shared.moves_requested.fetch_add(1, Ordering::AcqRel) + 1;
+        let m = Move {
             from: Vector3::from(s.state.x_m),
             to,
             start_tick: s.ticks,
             ticks: ticks.max(1),
-        });
+        };
+        self.requests
+            .send(Request::Move(m, id))
+            .map_err(|_| self.stopped())?;
         if wait {
-            let s = self.wait_for("end of the move", |_, g| g.moving.is_none())?;
+            let ended = &self.shared.moves_ended;
+            let s = self.wait_for("end of the move", |_, _| ended.load(Ordering::Acquire) >= id)?;
             if (Vector3::from(s.state.x_m) - to).norm() > 2e-3 {
                 return Err(ApiError::Timeout {
                     what: "arrival at the move's target",
@@ -529,12 +642,14 @@ impl Device {
 
     /// True while a [`Device::move_to`] runs.
     pub fn is_moving(&self) -> bool {
-        self.shared.lock().moving.is_some()
+        self.shared.moves_ended.load(Ordering::Acquire) < self.shared.moves_requested.load(Ordering::Acquire)
     }
 
     /// Stops a move (the force goes back to [`Device::set_force`]'s).
     pub fn stop_move(&self) {
-        self.shared.lock().moving = None;
+        let asked = self.shared.moves_requested.load(Ordering::Acquire);
+        let _ = self.requests.send(Request::StopMove);
+        self.shared.moves_ended.fetch_max(asked, Ordering::AcqRel);
     }
 
     /// State, homing, faults, saturation, staleness, scene.
@@ -560,27 +675,39 @@ impl Device {
     /// Rate of the device's ticks as the host receives them, Hz (over the
     /// last 1024 ticks).
     pub fn loop_frequency_hz(&self) -> f64 {
-        rate_hz(&self.shared.lock().published)
+        let t = self.shared.published_ns.to_vec();
+        match (t.first(), t.last()) {
+            (Some(&a), Some(&b)) if t.len() > 1 && b > a => (t.len() - 1) as f64 / ((b - a) as f64 * 1e-9),
+            _ => 0.0,
+        }
     }
 
     /// Rate of the application's [`Device::set_force`] calls, Hz (over the
     /// last 1024 device samples).
     pub fn com_frequency_hz(&self) -> f64 {
-        let g = self.shared.lock();
-        match (g.force_calls.front(), g.force_calls.back()) {
-            (Some(&(t0, n0)), Some(&(t1, n1))) if t1 > t0 => (n1 - n0) as f64 / (t1 - t0).as_secs_f64(),
+        // The two rings are pushed together; their newest entries pair up.
+        let (t, n) = (
+            self.shared.published_ns.to_vec(),
+            self.shared.calls_at_publish.to_vec(),
+        );
+        let k = t.len().min(n.len());
+        let (t, n) = (&t[t.len() - k..], &n[n.len() - k..]);
+        match (t.first(), t.last(), n.first(), n.last()) {
+            (Some(&t0), Some(&t1), Some(&n0), Some(&n1)) if t1 > t0 && n1 >= n0 => {
+                (n1 - n0) as f64 / ((t1 - t0) as f64 * 1e-9)
+            }
             _ => 0.0,
         }
     }
 
     /// The round-trip latency of the last (up to 1024) force commands.
     pub fn latency(&self) -> Option<Latency> {
-        let mut v: Vec<Duration> = self.shared.lock().latencies.iter().copied().collect();
+        let mut v = self.shared.latencies_ns.to_vec();
         if v.is_empty() {
             return None;
         }
         v.sort_unstable();
-        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize].as_secs_f64();
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize] as f64 * 1e-9;
         Some(Latency {
             count: v.len(),
             median_s: at(0.5),
@@ -668,22 +795,33 @@ fn io_thread(
     period: Duration,
     real_time: bool,
 ) {
+    let paced_by_device = backend.paced_by_device();
+    let _ = shared.priority.set(io_priority(paced_by_device));
     let mut seq: u32 = 0;
     let mut sent: VecDeque<(u32, Instant)> = VecDeque::with_capacity(64);
     let mut last_echo = 0u32;
     let mut ticks: u64 = 0;
-    let mut uploaded: u32 = 0;
     let mut force_calls_sent = 0u64;
-    let paced_by_device = backend.paced_by_device();
+    let mut moving: Option<(Move, u64)> = None;
+    let mut scene: Option<(u32, Vec<Object<f32>>)> = None;
+    let mut last_state: Option<HapticState> = None;
     let mut next = Instant::now();
     let period_s = period.as_secs_f32();
     let outcome: Result<(), ApiError> = (|| loop {
-        // Commands between two ticks.
+        // Requests between two ticks (never waits: an empty channel is a
+        // load of an atomic).
         while let Ok(req) = requests.try_recv() {
             match req {
                 Request::Command(c, reply) => {
                     let _ = reply.send(backend.command(c).map_err(ApiError::from));
                 }
+                Request::Move(m, id) => {
+                    if let Some((_, old)) = moving.replace((m, id)) {
+                        shared.moves_ended.fetch_max(old, Ordering::AcqRel);
+                    }
+                }
+                Request::StopMove => moving = None,
+                Request::Scene(gen, objects) => scene = Some((gen, objects)),
                 Request::Close(reply) => {
                     let r = backend
                         .command(Command::Disable)
@@ -699,31 +837,28 @@ fn io_thread(
                 }
             }
         }
-        // The newest force (or the move's) and the newest scene.
-        let (force, scene) = {
-            let mut g = shared.lock();
-            let last = shared.sample.load().map(|s| s.state);
-            // (force, when the application set it).
-            let mut force = None;
-            if let (Some(m), Some(s)) = (&g.moving, last) {
-                let (f, done) = move_force(m, ticks, &s, period_s);
+        // The move's force, or the newest force the application set.
+        let mut force = None;
+        if let Some((m, id)) = moving {
+            if let Some(s) = last_state {
+                let (f, done) = move_force(&m, ticks, &s, period_s);
                 force = Some((f, Instant::now()));
                 if done {
-                    g.moving = None;
-                }
-            } else {
-                let calls = shared.force_calls.load(Ordering::Acquire);
-                if calls != force_calls_sent {
-                    force_calls_sent = calls;
-                    force = shared.force.load().map(|f| (f.force_n, f.at));
+                    moving = None;
+                    shared.moves_ended.fetch_max(id, Ordering::AcqRel);
                 }
             }
-            let scene = match &g.scene {
-                Some((gen, objects)) if *gen != uploaded => Some((*gen, objects.clone())),
-                _ => None,
-            };
-            (force, scene)
-        };
+        } else {
+            let calls = shared.force_calls.load(Ordering::Acquire);
+            if calls != force_calls_sent {
+                // A store in progress: this tick keeps the previous force
+                // (the count stays, so the next tick sends it).
+                if let Some(f) = shared.force.try_load() {
+                    force_calls_sent = calls;
+                    force = f.map(|f| (f.force_n, f.at));
+                }
+            }
+        }
         if let Some((f, set_at)) = force {
             seq = seq.wrapping_add(1).max(1);
             backend.force_command(seq, f)?;
@@ -732,8 +867,7 @@ fn io_thread(
             }
             sent.push_back((seq, set_at));
         }
-        if let Some((gen, objects)) = scene {
-            uploaded = gen;
+        if let Some((gen, objects)) = scene.take() {
             if let Err(reason) = backend.upload_scene(gen, &objects)? {
                 shared.lock().scene_refusal = Some((gen, reason));
             }
@@ -745,32 +879,35 @@ fn io_thread(
         } = backend.tick()?;
         ticks += advanced_ticks;
         let now = Instant::now();
-        {
-            let mut g = shared.lock();
-            if state.command_seq != last_echo {
-                last_echo = state.command_seq;
-                while let Some(&(s, t)) = sent.front() {
-                    if s.wrapping_sub(state.command_seq) < 1 << 31 && s != state.command_seq {
-                        break;
-                    }
-                    sent.pop_front();
-                    if s == state.command_seq {
-                        push_ring(&mut g.latencies, now - t);
-                        shared.round_trips.record(now - t);
-                    }
+        if state.command_seq != last_echo {
+            last_echo = state.command_seq;
+            while let Some(&(s, t)) = sent.front() {
+                if s.wrapping_sub(state.command_seq) < 1 << 31 && s != state.command_seq {
+                    break;
+                }
+                sent.pop_front();
+                if s == state.command_seq {
+                    let d = now - t;
+                    shared
+                        .latencies_ns
+                        .push(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
+                    shared.round_trips.record(d);
                 }
             }
-            let sample = Some(Sample {
-                state,
-                telemetry,
-                received: now,
-                ticks,
-            });
-            shared.sample.store(sample);
-            push_ring(&mut g.published, now);
-            let calls = shared.force_calls.load(Ordering::Acquire);
-            push_ring(&mut g.force_calls, (now, calls));
         }
+        last_state = Some(state);
+        // Every slot held by readers (four application threads
+        // descheduled mid-copy): this tick is not published, the next is.
+        let _ = shared.sample.try_store(Some(Sample {
+            state,
+            telemetry,
+            received: now,
+            ticks,
+        }));
+        shared.published_ns.push(ns_since(shared.epoch, now));
+        shared
+            .calls_at_publish
+            .push(shared.force_calls.load(Ordering::Acquire));
         shared.changed.notify_all();
         if real_time && !paced_by_device {
             next += period;

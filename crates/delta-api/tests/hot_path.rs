@@ -2,8 +2,11 @@
 //! binary's only test, so nothing else allocates meanwhile), 2,000 device
 //! ticks of a spring loop (`position`, `set_force`, `sample`, the I/O
 //! thread sending each force and publishing each tick) make no allocation
-//! on any thread. The simulator in lockstep, not paced (`real_time`
-//! false): the count is of events, not of time.
+//! on any thread. The simulator in lockstep at its real-time pace: what is
+//! counted is allocations over a number of device ticks, not time.
+
+// A global allocator is an unsafe trait.
+#![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -45,7 +48,7 @@ static COUNTING: Counting = Counting;
 
 #[test]
 fn a_spring_loop_allocates_nothing_on_the_application_or_the_io_thread() {
-    let dev = Device::with_link(delta_api::open::sim(SimUser::None).unwrap(), false).unwrap();
+    let dev = Device::with_link(delta_api::open::sim(SimUser::None).unwrap(), true).unwrap();
     dev.calibrate().unwrap();
     dev.set_mode(Mode::ForceCommand).unwrap();
     let c = dev.specs().workspace_centre_m.map(f64::from);
@@ -67,7 +70,13 @@ fn a_spring_loop_allocates_nothing_on_the_application_or_the_io_thread() {
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     let echoed = dev.latency().map_or(0, |l| l.count);
     dev.close().unwrap();
-    println!("{calls} set_force calls over 2000 ticks, {echoed} echoes, {} allocations", after - before);
-    assert!(echoed > 100, "the I/O thread sent forces that came back: {echoed}");
+    println!(
+        "{calls} set_force calls over 2000 ticks, {echoed} echoes, {} allocations",
+        after - before
+    );
+    assert!(
+        echoed > 100,
+        "the I/O thread sent forces that came back: {echoed}"
+    );
     assert_eq!(after - before, 0, "allocations on the hot path");
 }

@@ -65,7 +65,10 @@ fn args() -> Args {
 /// `target/<profile>`: where this example's `libdhd.so` is.
 fn lib_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("own path");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/examples");
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/examples");
     assert!(
         dir.join("libdhd.so").exists(),
         "no libdhd.so in {} (cargo build -p delta-dhd --example load builds it)",
@@ -96,7 +99,11 @@ fn compile_loop(lib: &Path) -> PathBuf {
 /// `SCHED_FIFO` at `priority` for the calling thread (0: back to
 /// `SCHED_OTHER`); false when refused.
 fn schedule(priority: i32) -> bool {
-    let policy = if priority > 0 { libc::SCHED_FIFO } else { libc::SCHED_OTHER };
+    let policy = if priority > 0 {
+        libc::SCHED_FIFO
+    } else {
+        libc::SCHED_OTHER
+    };
     let param = libc::sched_param {
         sched_priority: priority,
     };
@@ -120,12 +127,7 @@ fn start_emulator() -> Emulator {
 
 fn hogs(n: u32) -> Vec<Child> {
     (0..n)
-        .map(|_| {
-            Command::new("yes")
-                .stdout(Stdio::null())
-                .spawn()
-                .expect("yes")
-        })
+        .map(|_| Command::new("yes").stdout(Stdio::null()).spawn().expect("yes"))
         .collect()
 }
 

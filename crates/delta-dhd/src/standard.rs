@@ -325,15 +325,15 @@ pub extern "C" fn dhdGetForceAndTorqueAndGripperForce(
 /// zero while forces are off. `DHD_MOTOR_SATURATED` when the device had
 /// to limit the last one.
 pub(crate) fn set_force(f: [f64; 3], id: c_char) -> c_int {
-    let limits = with_opened(id, |o| Ok((o.force_on, o.max_force_n, o.regulation.is_some())));
-    ret(limits.and_then(|(on, max, regulated)| {
-        if regulated {
+    // One uncontended lock (the application's threads', never the I/O
+    // thread's) around a call that never waits or allocates.
+    ret(with_opened(id, |o| {
+        if o.regulation.is_some() {
             // The DRD regulation owns the force while it runs
             // (`drdSetForceAndTorqueAndGripperForce` gives the application's).
             return Ok(0);
         }
-        let d = device(id)?;
-        send_force(&d, if on { f } else { [0.0; 3] }, max)
+        send_force(&o.device, if o.force_on { f } else { [0.0; 3] }, o.max_force_n)
     }))
 }
 
