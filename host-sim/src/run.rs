@@ -587,13 +587,7 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
                 delta_link::client::ClientOptions::default(),
             )?)
         }
-        LinkSpec::Vboard => {
-            return Err(HostError::input(
-                "--link vboard is a free-running device (the stm32f407 image on the virtual board, \
-                 its plant in its own process): a simulated run cannot drive it in lockstep yet; use the \
-                 host API (delta-api, libdhd: device `vboard`) with it, and the QEMU firmware for runs",
-            ))
-        }
+        LinkSpec::Vboard => Box::new(open_vboard(params, rate_hz, 0)?),
         LinkSpec::Serial(serial) => {
             let client = delta_link::serial::open(serial, delta_link::serial::serial_client_options())?;
             let board = client.info().board;
@@ -609,6 +603,17 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
             Box::new(client)
         }
     })
+}
+
+/// The stm32f407 image on the virtual board in lockstep with the plant of
+/// a run (`delta_link::vboard::VboardLink`), booted with the sensors of
+/// that plant at power-up (`sim_config(params, rate_hz, seed)`: the board
+/// tares its force sensor on them).
+pub fn open_vboard(params: &Params, rate_hz: f64, seed: u64) -> Result<delta_link::vboard::VboardLink> {
+    let config = device_config(params, rate_hz);
+    require_builtin(&config, &LinkSpec::Vboard)?;
+    let frame = PlantSim::power_up(sim_config(params, rate_hz, seed))?.sensors();
+    Ok(delta_link::vboard::VboardLink::start(&frame)?)
 }
 
 /// Opens the link of a run: with link faults, through a fault injector
@@ -724,7 +729,13 @@ pub fn run_one(spec: &RunSpec, params: &Params, link_spec: &LinkSpec) -> Result<
         )));
     }
     prepare_output_dir(&spec.out)?;
-    let mut link = open_run_link(link_spec, params, spec.rate_hz, &spec.faults)?;
+    let mut link: Box<dyn DeviceLink> = match link_spec {
+        // Booted with this run's plant at power-up (its noise seed).
+        LinkSpec::Vboard if !spec.faults.has_link_faults() => {
+            Box::new(open_vboard(params, spec.rate_hz, spec.seed)?)
+        }
+        _ => open_run_link(link_spec, params, spec.rate_hz, &spec.faults)?,
+    };
     let cfg = sim_config(params, spec.rate_hz, spec.seed);
     let supply_v = cfg.spec.motor.supply_v;
     let result = simulate(spec, params, link.as_mut(), cfg, None)?;

@@ -26,7 +26,8 @@ use std::process::{Child, Command as Process, Stdio};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::client::{Client, ClientOptions, Transport};
+use crate::client::{Client, ClientOptions, TickReply, Transport};
+use crate::device::DeviceLink;
 use crate::error::LinkError;
 use crate::qemu::{cargo_build_release, collect, free_port};
 
@@ -226,5 +227,413 @@ impl Drop for VboardStream {
         if let Some(h) = self.stderr.take() {
             let _ = h.join();
         }
+    }
+}
+
+/// The wire of `delta-vboard --lockstep` (`firmware/vboard/src/lockstep.rs`):
+/// the board's USART2 bytes and its control periods on one socket. As the
+/// protocol [`Client`]'s transport, a write delivers host bytes to USART2 RX
+/// and returns at once with what the board answered (the board takes them
+/// with its timers held); a read returns those bytes, and times out when
+/// they are used up ([`Transport::drained`]: nothing more can arrive until
+/// the host writes or steps).
+#[derive(Debug)]
+pub struct LockstepPort {
+    stream: TcpStream,
+    rx: std::collections::VecDeque<u8>,
+}
+
+/// What one lockstep step of the board gave ([`LockstepPort::step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BoardStep {
+    /// The drive the board's outputs set in the period (TIM1 compares, DIR
+    /// pins, MOE, driver enable, as the plant sees them).
+    pub actuation: delta_proto::Actuation,
+    /// The motor drivers were enabled.
+    pub drivers_enabled: bool,
+    /// TIM1's main output enable.
+    pub moe: bool,
+    /// The board reset in the period (IWDG or software).
+    pub reset: bool,
+    /// Instructions of the period's control tick (TIM7's handler).
+    pub tick_instructions: u32,
+}
+
+/// An injection into the lockstep board (`delta-vboard --lockstep`'s `I`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoardInjection {
+    /// The next tick never returns (its handler replaced by `b .` in CCM
+    /// RAM at entry; the image is not changed).
+    Hang = 1,
+    /// The next tick faults (`udf #0`): the HardFault handler runs.
+    Fault = 2,
+    /// The break input (PB12) held active.
+    BreakActive = 3,
+    /// The break input released.
+    BreakReleased = 4,
+}
+
+impl LockstepPort {
+    fn io(e: io::Error) -> LinkError {
+        LinkError::Io {
+            link: LINK.into(),
+            source: e,
+        }
+    }
+
+    fn read_n(&mut self, n: usize) -> Result<Vec<u8>, LinkError> {
+        let mut v = vec![0u8; n];
+        self.stream.read_exact(&mut v).map_err(Self::io)?;
+        Ok(v)
+    }
+
+    /// Reads `S` u32 n, n bytes (or the board's `E` message) into the
+    /// receive buffer.
+    fn read_sent(&mut self, tag: u8) -> Result<(), LinkError> {
+        let got = self.read_n(1)?[0];
+        let n = self.read_n(4)?;
+        let n = u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as usize;
+        let bytes = self.read_n(n)?;
+        if got == b'E' {
+            return Err(LinkError::Protocol {
+                link: LINK.into(),
+                reason: String::from_utf8_lossy(&bytes).into_owned(),
+            });
+        }
+        if got != tag {
+            return Err(LinkError::Protocol {
+                link: LINK.into(),
+                reason: format!("the virtual board answered {got:#04x}, not {tag:#04x}"),
+            });
+        }
+        self.rx.extend(bytes);
+        Ok(())
+    }
+
+    fn frame_bytes(frame: &delta_proto::SensorFrame) -> Vec<u8> {
+        let mut v = Vec::with_capacity(18);
+        for c in frame.encoder_counts {
+            v.extend(c.to_le_bytes());
+        }
+        for c in frame.force_counts {
+            v.extend(c.to_le_bytes());
+        }
+        v
+    }
+
+    /// Boots the board with its sensors at `frame` (what it sent meanwhile
+    /// is discarded).
+    fn boot(&mut self, frame: &delta_proto::SensorFrame) -> Result<(), LinkError> {
+        let mut msg = vec![b'B'];
+        msg.extend(Self::frame_bytes(frame));
+        self.stream.write_all(&msg).map_err(Self::io)?;
+        self.read_sent(b'S')?;
+        self.rx.clear();
+        Ok(())
+    }
+
+    /// `rx` to USART2 RX, then one control period of the board with its
+    /// sensors at `frame`; what USART2 sent goes to the receive buffer.
+    pub fn step(&mut self, frame: &delta_proto::SensorFrame, rx: &[u8]) -> Result<BoardStep, LinkError> {
+        let mut msg = vec![b'T'];
+        msg.extend(Self::frame_bytes(frame));
+        msg.extend((rx.len() as u16).to_le_bytes());
+        msg.extend(rx);
+        self.stream.write_all(&msg).map_err(Self::io)?;
+        let tag = self.read_n(1)?[0];
+        if tag != b'A' {
+            let n = self.read_n(4)?;
+            let n = u32::from_le_bytes([n[0], n[1], n[2], n[3]]) as usize;
+            let text = self.read_n(n)?;
+            return Err(LinkError::Protocol {
+                link: LINK.into(),
+                reason: String::from_utf8_lossy(&text).into_owned(),
+            });
+        }
+        let h = self.read_n(16)?;
+        let duty = [0, 1, 2].map(|i| i16::from_le_bytes([h[2 * i], h[2 * i + 1]]));
+        let flags = h[7];
+        let step = BoardStep {
+            actuation: delta_proto::Actuation {
+                duty,
+                brake: h[6] != 0,
+            },
+            drivers_enabled: flags & 1 != 0,
+            moe: flags & 2 != 0,
+            reset: flags & 4 != 0,
+            tick_instructions: u32::from_le_bytes([h[8], h[9], h[10], h[11]]),
+        };
+        let n = u32::from_le_bytes([h[12], h[13], h[14], h[15]]) as usize;
+        let bytes = self.read_n(n)?;
+        self.rx.extend(bytes);
+        Ok(step)
+    }
+
+    /// An injection (see [`BoardInjection`]).
+    pub fn inject(&mut self, what: BoardInjection) -> Result<(), LinkError> {
+        self.stream.write_all(&[b'I', what as u8]).map_err(Self::io)?;
+        self.read_sent(b'S')
+    }
+}
+
+impl Read for LockstepPort {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        if self.rx.is_empty() {
+            return Err(io::ErrorKind::WouldBlock.into());
+        }
+        let n = buf.len().min(self.rx.len());
+        for (b, v) in buf.iter_mut().zip(self.rx.drain(..n)) {
+            *b = v;
+        }
+        Ok(n)
+    }
+}
+
+impl Write for LockstepPort {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = buf.len().min(u16::MAX as usize);
+        let mut msg = vec![b'R'];
+        msg.extend((n as u16).to_le_bytes());
+        msg.extend(&buf[..n]);
+        self.stream.write_all(&msg)?;
+        self.read_sent(b'S').map_err(io::Error::other)?;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Transport for LockstepPort {
+    fn drained(&self) -> bool {
+        self.rx.is_empty()
+    }
+}
+
+/// The board image on the virtual board as a lockstep device, the plant on
+/// the host (`host-sim run --link vboard`): `delta-vboard ELF --lockstep
+/// PORT`, one control period per [`DeviceLink::tick`] with the host's
+/// sensor frame, answered with the drive of the board's outputs and the
+/// telemetry the board sent for that tick over its UART
+/// (`firmware/vboard/src/lockstep.rs`: between ticks the board's timers are
+/// held while its UART carries the host's frames and its answers, so a
+/// command takes effect before the next tick; the tick's telemetry is due
+/// every tick). Nothing depends on the host's speed.
+#[derive(Debug)]
+pub struct VboardLink {
+    client: Option<Client<LockstepPort>>,
+    child: Option<Child>,
+    stderr: Option<JoinHandle<String>>,
+    info: crate::client::DeviceInfo,
+    period_us: u64,
+    /// The host's frame bytes (a heartbeat) sent before each step.
+    keepalive: Vec<u8>,
+    /// The last step's facts.
+    pub last_step: Option<BoardStep>,
+    /// Steps run.
+    pub steps: u64,
+    /// Instructions of every step's control tick, in order.
+    pub tick_instructions: Vec<u32>,
+}
+
+impl VboardLink {
+    /// Builds what is missing, starts `delta-vboard --lockstep`, boots the
+    /// board with its sensors at `boot_frame` (the host plant's at
+    /// power-up) and opens the session.
+    pub fn start(boot_frame: &delta_proto::SensorFrame) -> Result<Self, LinkError> {
+        let bin = locate_or_build_vboard()?;
+        let elf = locate_or_build_image()?;
+        let port = free_port(LINK)?;
+        let mut child = Process::new(&bin)
+            .arg(&elf)
+            .args(["--lockstep", &port.to_string()])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| open_err(format!("cannot start {}: {e}", bin.display())))?;
+        let stderr = collect(child.stderr.take());
+        let mut me = Self {
+            client: None,
+            child: Some(child),
+            stderr,
+            info: crate::client::DeviceInfo::UNKNOWN,
+            period_us: 1,
+            keepalive: Vec::new(),
+            last_step: None,
+            steps: 0,
+            tick_instructions: Vec::new(),
+        };
+        // Generous: nothing under test is timed here.
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let stream = loop {
+            match TcpStream::connect(("127.0.0.1", port)) {
+                Ok(s) => break s,
+                Err(e) => {
+                    let exited = me.child.as_mut().and_then(|c| c.try_wait().ok().flatten());
+                    if exited.is_some() || Instant::now() >= deadline {
+                        let log = me.end();
+                        return Err(open_err(format!(
+                            "cannot connect to the virtual board on port {port}: {e}; {log}"
+                        )));
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+        };
+        let _ = stream.set_nodelay(true);
+        let mut port = LockstepPort {
+            stream,
+            rx: std::collections::VecDeque::new(),
+        };
+        let opened = port.boot(boot_frame).and_then(|()| {
+            Client::connect(
+                port,
+                ClientOptions {
+                    reply_timeout: Duration::from_secs(2),
+                    ..ClientOptions::default()
+                },
+                LINK,
+            )
+        });
+        match opened {
+            Ok(client) => {
+                me.info = client.info();
+                me.period_us = client.period_us();
+                me.client = Some(client);
+                let mut buf = [0u8; delta_proto::MAX_FRAME];
+                me.keepalive = delta_proto::encode_host(&delta_proto::HostMsg::Heartbeat, &mut buf)
+                    .map(<[u8]>::to_vec)
+                    .unwrap_or_default();
+                Ok(me)
+            }
+            Err(e) => {
+                let log = me.end();
+                Err(open_err(format!("{e}; {log}")))
+            }
+        }
+    }
+
+    fn client(&mut self) -> Result<&mut Client<LockstepPort>, LinkError> {
+        self.client
+            .as_mut()
+            .ok_or_else(|| LinkError::Closed { link: LINK.into() })
+    }
+
+    /// An injection into the board (see [`BoardInjection`]).
+    pub fn inject(&mut self, what: BoardInjection) -> Result<(), LinkError> {
+        self.client()?.stream_mut().inject(what)
+    }
+
+    /// Hangs up and collects the board's exit status and stderr.
+    fn end(&mut self) -> String {
+        self.client = None;
+        let Some(mut child) = self.child.take() else {
+            return String::new();
+        };
+        let deadline = Instant::now() + Duration::from_secs(2);
+        let status = loop {
+            match child.try_wait() {
+                Ok(Some(s)) => break s.to_string(),
+                Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+                _ => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break "killed".into();
+                }
+            }
+        };
+        let log = self.stderr.take().and_then(|h| h.join().ok()).unwrap_or_default();
+        format!("the virtual board exited ({status}): {}", log.trim())
+    }
+}
+
+impl DeviceLink for VboardLink {
+    fn command(&mut self, command: delta_proto::Command) -> Result<(), LinkError> {
+        self.client()?.command(command)
+    }
+
+    fn tick(&mut self, _now_us: u64, frame: &delta_proto::SensorFrame) -> Result<TickReply, LinkError> {
+        let keepalive = std::mem::take(&mut self.keepalive);
+        let client = self.client()?;
+        let step = client.stream_mut().step(frame, &keepalive);
+        self.keepalive = keepalive;
+        let step = step?;
+        let client = self.client()?;
+        // Every tick's record is due: one per step (a reset's boot adds none).
+        let mut telemetry = None;
+        while let Some(t) = client.next_telemetry(Duration::from_secs(1))? {
+            telemetry = Some(t);
+        }
+        self.steps += 1;
+        self.tick_instructions.push(step.tick_instructions);
+        self.last_step = Some(step);
+        let telemetry = telemetry.ok_or_else(|| LinkError::Protocol {
+            link: LINK.into(),
+            reason: format!("the board sent no telemetry in step {}", self.steps),
+        })?;
+        Ok(TickReply {
+            actuation: step.actuation,
+            telemetry,
+        })
+    }
+
+    fn name(&self) -> String {
+        LINK.into()
+    }
+
+    fn info(&self) -> crate::client::DeviceInfo {
+        self.info
+    }
+
+    fn period_us(&self) -> u64 {
+        self.period_us
+    }
+
+    fn force_command(&mut self, seq: u32, force_n: [f32; 3]) -> Result<(), LinkError> {
+        self.client()?.force_command(seq, force_n)
+    }
+
+    fn upload_scene(
+        &mut self,
+        generation: u32,
+        objects: &[delta_proto::Object<f32>],
+    ) -> Result<Result<(), delta_proto::SceneRefusal>, LinkError> {
+        self.client()?.upload_scene(generation, objects)
+    }
+
+    fn specs(&mut self) -> Result<delta_proto::Specs, LinkError> {
+        self.client()?.specs()
+    }
+
+    fn last_state(&self) -> Option<delta_proto::HapticState> {
+        self.client.as_ref().and_then(Client::last_state)
+    }
+
+    fn link_errors(&self) -> u64 {
+        self.client.as_ref().map_or(0, |c| c.stats().total())
+    }
+
+    fn stats(&self) -> Option<crate::client::LinkStats> {
+        self.client.as_ref().map(Client::stats)
+    }
+
+    fn finish(&mut self) -> Result<Option<String>, LinkError> {
+        let mut ticks: Vec<u32> = self.tick_instructions.clone();
+        ticks.sort_unstable();
+        let median = ticks.get(ticks.len() / 2).copied().unwrap_or(0);
+        let max = ticks.last().copied().unwrap_or(0);
+        let log = self.end();
+        Ok(Some(format!(
+            "vboard: steps={} tick_instructions_median={median} tick_instructions_max={max}\n{log}\n",
+            self.steps
+        )))
+    }
+}
+
+impl Drop for VboardLink {
+    fn drop(&mut self) {
+        let _ = self.end();
     }
 }

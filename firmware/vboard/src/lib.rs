@@ -9,6 +9,7 @@
 //! pure function of the image and its inputs: deterministic and
 //! independent of the host's speed.
 
+pub mod lockstep;
 pub mod machine;
 pub mod periph;
 pub mod plant;

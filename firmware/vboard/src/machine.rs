@@ -716,6 +716,39 @@ impl Board {
         &mut self.uc.get_data_mut().periph
     }
 
+    /// Holds or releases the timer clocks ([`Peripherals::set_hold`]).
+    pub fn set_hold(&mut self, on: bool) {
+        self.periph().set_hold(on);
+    }
+
+    /// True when nothing can happen before the next timer event: the core
+    /// asleep in `WFI` with nothing pending to take, no host byte arriving
+    /// on USART2 RX and no transfer on its TX.
+    pub fn quiet(&mut self) -> bool {
+        let asleep = self.uc.get_data().sleeping && self.preempting().is_none();
+        let p = self.periph();
+        asleep && !p.rx_busy() && !p.tx_busy()
+    }
+
+    /// A word of the board's memory (0 where nothing is mapped), as a
+    /// debug probe reads it.
+    pub fn peek(&self, addr: u32) -> u32 {
+        self.read_u32(addr)
+    }
+
+    /// Writes a word of the board's memory, as a debug probe does.
+    pub fn poke(&mut self, addr: u32, v: u32) {
+        self.write_u32(addr, v);
+    }
+
+    /// `len` bytes of the board's memory from `addr` (zeros where nothing
+    /// is mapped).
+    pub fn peek_bytes(&self, addr: u32, len: usize) -> Vec<u8> {
+        let mut b = vec![0u8; len];
+        let _ = self.uc.mem_read(u64::from(addr), &mut b);
+        b
+    }
+
     /// Core cycles since power-on.
     pub fn cycles(&self) -> u64 {
         self.uc.get_data().periph.cycles

@@ -5,7 +5,10 @@
 //! control tick's instructions per strategy with the plant in the loop, as
 //! JSON (`cargo xtask mcu-bench` reads it). `delta-vboard ELF --serve PORT
 //! [--host-window N]`: the board with the plant in the loop, USART2 on a
-//! loopback TCP socket (`delta_vboard::serve`; the host's `vboard` link).
+//! loopback TCP socket (`delta_vboard::serve`; the host API's `vboard`
+//! link). `delta-vboard ELF --lockstep PORT`: the board as a lockstep
+//! device, the plant on the host (`delta_vboard::lockstep`; `host-sim run
+//! --link vboard`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
     let mut bench_ticks: Option<u64> = None;
     let mut serve_port: Option<u16> = None;
     let mut host_window: Option<u64> = None;
+    let mut lockstep_port: Option<u16> = None;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--ms" => match args.next().and_then(|v| v.parse().ok()) {
@@ -98,6 +102,13 @@ fn main() -> ExitCode {
                 Some(p) => serve_port = Some(p),
                 None => {
                     eprintln!("error: --serve needs a TCP port on 127.0.0.1");
+                    return ExitCode::from(2);
+                }
+            },
+            "--lockstep" => match args.next().and_then(|v| v.parse().ok()) {
+                Some(p) => lockstep_port = Some(p),
+                None => {
+                    eprintln!("error: --lockstep needs a TCP port on 127.0.0.1");
                     return ExitCode::from(2);
                 }
             },
@@ -124,7 +135,7 @@ fn main() -> ExitCode {
     }
     let Some(elf) = elf else {
         eprintln!(
-            "usage: delta-vboard ELF [--ms N] [--defmt FILE] | ELF --bench TICKS | ELF --serve PORT [--host-window N]"
+            "usage: delta-vboard ELF [--ms N] [--defmt FILE] | ELF --bench TICKS | ELF --serve PORT [--host-window N] | ELF --lockstep PORT"
         );
         return ExitCode::from(2);
     };
@@ -132,6 +143,26 @@ fn main() -> ExitCode {
         return match bench(&elf, ticks) {
             Ok(json) => {
                 println!("{json}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    if let Some(port) = lockstep_port {
+        let board = match Board::load(&elf) {
+            Ok(b) => b,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        let ready = || eprintln!("delta-vboard: lockstep on 127.0.0.1:{port}");
+        return match delta_vboard::lockstep::serve(board, port, ready) {
+            Ok(steps) => {
+                eprintln!("delta-vboard: session ended after {steps} steps");
                 ExitCode::SUCCESS
             }
             Err(e) => {

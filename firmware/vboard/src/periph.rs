@@ -357,6 +357,13 @@ pub struct Peripherals {
     resets: Vec<(u32, u32)>,
     /// Core cycles so far (the time base).
     pub cycles: u64,
+    /// Core cycles up to which the peripherals were last advanced.
+    advanced: u64,
+    /// Core cycles the timer clocks (TIM1-8, the ADC's trigger, the IWDG)
+    /// stood still while a lockstep host held them ([`Peripherals::set_hold`]).
+    held: u64,
+    /// The core cycle the current hold started at.
+    hold_since: Option<u64>,
     /// Cycle each timer's counter was last (re)started and its count then.
     tim_origin: [(u64, u64); 6],
     /// TIM1 updates the firmware has seen (cleared UIF of).
@@ -398,6 +405,9 @@ impl Peripherals {
             regs: HashMap::new(),
             resets: reset_values(),
             cycles: 0,
+            advanced: 0,
+            held: 0,
+            hold_since: None,
             tim_origin: [(0, 0); 6],
             tim1_seen: 0,
             dma_items: [0; 16],
@@ -439,7 +449,7 @@ impl Peripherals {
             csr |= self.f.sftrstf;
         }
         self.regs.insert(self.map.rcc_csr, csr);
-        self.tim_origin = [(self.cycles, 0); 6];
+        self.tim_origin = [(self.tnow(), 0); 6];
         self.next_rx = None;
         self.idle_due = None;
         self.next_tx = None;
@@ -552,7 +562,7 @@ impl Peripherals {
             let cnt = self.tim_count(t);
             self.write_raw(a, v);
             if v & f.cen != 0 && !was {
-                self.tim_origin[t] = (self.cycles, u64::from(cnt));
+                self.tim_origin[t] = (self.tnow(), u64::from(cnt));
             }
             self.reschedule_scans();
             return;
@@ -560,7 +570,7 @@ impl Peripherals {
         if let Some(t) = m.tim_egr.iter().position(|&x| x == a) {
             if v & f.ug != 0 {
                 // Update generation: counter to 0, UIF set.
-                self.tim_origin[t] = (self.cycles, 0);
+                self.tim_origin[t] = (self.tnow(), 0);
                 let sr = m.tim_sr[t];
                 let cur = self.read_raw(sr);
                 self.write_raw(sr, cur | f.uif);
@@ -568,7 +578,7 @@ impl Peripherals {
             return;
         }
         if let Some(t) = m.tim_cnt.iter().position(|&x| x == a) {
-            self.tim_origin[t] = (self.cycles, u64::from(v));
+            self.tim_origin[t] = (self.tnow(), u64::from(v));
             self.write_raw(a, v);
             return;
         }
@@ -588,10 +598,11 @@ impl Peripherals {
         }
         if a == m.iwdg_kr {
             match v & 0xFFFF {
-                0xCCCC => self.iwdg = Some((self.cycles, 0)),
+                0xCCCC => self.iwdg = Some((self.tnow(), 0)),
                 0xAAAA => {
+                    let now = self.tnow();
                     if let Some(w) = self.iwdg.as_mut() {
-                        w.0 = self.cycles;
+                        w.0 = now;
                     }
                 }
                 _ => {}
@@ -712,7 +723,7 @@ impl Peripherals {
             let c = self.inputs.encoder_counts[leg] as i64;
             return c.rem_euclid(arr as i64 + 1) as u32;
         }
-        (self.tim_unwrapped(t, self.cycles) % (self.tim_arr(t) + 1)) as u32
+        (self.tim_unwrapped(t, self.tnow()) % (self.tim_arr(t) + 1)) as u32
     }
 
     /// TIM1 updates since its start (centre-aligned: one per RCR + 1 half
@@ -721,7 +732,7 @@ impl Peripherals {
         let t = Tim::T1 as usize;
         let arr = self.tim_arr(t).max(1);
         let rcr = u64::from(self.read_raw(self.map.tim1_rcr) & 0xFF);
-        self.tim_unwrapped(t, self.cycles) / (arr * (rcr + 1))
+        self.tim_unwrapped(t, self.tnow()) / (arr * (rcr + 1))
     }
 
     fn tim1_sr(&self) -> u32 {
@@ -905,7 +916,7 @@ impl Peripherals {
         let tim1_on = self.read_raw(self.map.tim_cr1[0]) & self.f.cen != 0;
         if triggered && tim1_on && self.stream_enabled(ADC_DMA) {
             if self.next_scan.is_none() {
-                self.next_scan = Some(self.cycles + self.pwm_period_cycles());
+                self.next_scan = Some(self.tnow() + self.pwm_period_cycles());
             }
         } else {
             self.next_scan = None;
@@ -952,7 +963,7 @@ impl Peripherals {
         }
         let dier = self.read_raw(self.map.tim_dier[t]);
         let period = self.tim_arr(t) + 1;
-        let u = self.tim_unwrapped(t, self.cycles);
+        let u = self.tim_unwrapped(t, self.tnow());
         let mut targets = Vec::new();
         if dier & self.f.uie != 0 {
             targets.push((u / period + 1) * period);
@@ -972,25 +983,69 @@ impl Peripherals {
         }
         let (c0, n0) = self.tim_origin[t];
         let div = self.tim_divisor(t);
-        targets.into_iter().min().map(|k| c0 + (k - n0) * div)
+        targets.into_iter().min().map(|k| c0 + (k - n0) * div + self.held)
     }
 
     /// The next cycle anything happens on its own.
     pub fn next_event(&self) -> Option<u64> {
-        // ADC scans raise no interrupt (the firmware polls the stream's
-        // flags): they are moved in batches, at most SCAN_BATCH_CYCLES late.
-        let scans = self.next_scan.map(|c| c.max(self.cycles) + SCAN_BATCH_CYCLES);
-        let mut next = [self.next_tx, self.next_rx, self.idle_due, scans]
+        let uart = [self.next_tx, self.next_rx, self.idle_due]
             .into_iter()
             .flatten()
             .min();
+        if self.hold_since.is_some() {
+            // The timer clocks stand still: only the UART's DMA moves.
+            return uart;
+        }
+        // ADC scans raise no interrupt (the firmware polls the stream's
+        // flags): they are moved in batches, at most SCAN_BATCH_CYCLES late.
+        let scans = self.scan_due().map(|c| c.max(self.cycles) + SCAN_BATCH_CYCLES);
+        let mut next = uart.into_iter().chain(scans).min();
         for t in [Tim::T5 as usize, Tim::T7 as usize] {
             next = next.into_iter().chain(self.tim_next(t)).min();
         }
         if let Some((last, _)) = self.iwdg {
-            next = next.into_iter().chain([last + self.iwdg_timeout()]).min();
+            next = next
+                .into_iter()
+                .chain([last + self.iwdg_timeout() + self.held])
+                .min();
         }
         next
+    }
+
+    /// The timer clocks' time, core cycles: those run less those held
+    /// ([`Peripherals::set_hold`]).
+    pub fn timer_cycles(&self) -> u64 {
+        self.tnow()
+    }
+
+    /// The timer clocks' time: core cycles less those held, frozen while
+    /// held.
+    fn tnow(&self) -> u64 {
+        self.hold_since.unwrap_or(self.cycles) - self.held
+    }
+
+    /// The core cycle of the next ADC scan (none while held).
+    fn scan_due(&self) -> Option<u64> {
+        match self.hold_since {
+            Some(_) => None,
+            None => self.next_scan.map(|s| s + self.held),
+        }
+    }
+
+    /// Holds (`true`) or releases the timer clocks: TIM1-8 (the control
+    /// tick, the monotonic, the PWM and its ADC trigger) and the IWDG stand
+    /// still while the core, the UART and its DMA run on, as a lockstep
+    /// host's commands are taken between two ticks (`crate::lockstep`).
+    /// Call between runs (the peripherals advanced to the core's cycle).
+    pub fn set_hold(&mut self, on: bool) {
+        match (on, self.hold_since) {
+            (true, None) => self.hold_since = Some(self.cycles),
+            (false, Some(since)) => {
+                self.held += self.cycles - since;
+                self.hold_since = None;
+            }
+            _ => {}
+        }
     }
 
     /// Timer flags of `t` raised in (from, to].
@@ -1044,9 +1099,9 @@ impl Peripherals {
     /// by then; returns the interrupts raised.
     pub fn advance(&mut self, to: u64, mem: &mut dyn Memory) -> Events {
         let mut ev = Events::default();
-        let from = self.cycles;
+        let from = self.advanced.min(to);
         loop {
-            let due = [self.next_tx, self.next_rx, self.idle_due, self.next_scan]
+            let due = [self.next_tx, self.next_rx, self.idle_due, self.scan_due()]
                 .into_iter()
                 .flatten()
                 .filter(|&c| c <= to)
@@ -1086,7 +1141,7 @@ impl Peripherals {
                     ev.irqs.push(irq(pac::Interrupt::USART2));
                 }
             }
-            if self.next_scan == Some(at) {
+            if self.scan_due() == Some(at) {
                 self.next_scan = None;
                 let r = self.stream_addr(ADC_DMA);
                 let m0 = self.read_raw(r.m0ar);
@@ -1100,8 +1155,12 @@ impl Peripherals {
             }
         }
         self.cycles = to;
+        self.advanced = to;
+        if self.hold_since.is_some() {
+            return ev;
+        }
         for t in [Tim::T5 as usize, Tim::T7 as usize] {
-            self.tim_flags(t, from, to, &mut ev);
+            self.tim_flags(t, from - self.held, to - self.held, &mut ev);
         }
         // The break input: BIF set, MOE cleared by the hardware (RM0090
         // §17.3.12).
@@ -1112,7 +1171,7 @@ impl Peripherals {
             self.write_raw(self.map.tim_sr[0], sr | self.f.bif);
         }
         if let Some((last, _)) = self.iwdg {
-            if to >= last + self.iwdg_timeout() {
+            if to >= last + self.iwdg_timeout() + self.held {
                 ev.watchdog_reset = true;
             }
         }

@@ -18,4 +18,5 @@ mod pil;
 mod rates;
 mod run;
 mod stability;
+mod vboard;
 mod view;

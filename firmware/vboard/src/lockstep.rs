@@ -1,0 +1,352 @@
+//! `delta-vboard ELF --lockstep PORT`: the virtual board as a lockstep
+//! device, the plant on the host (`delta_link::vboard::VboardLink`, the
+//! `vboard` link of `host-sim run`), as the QEMU firmware is one: each host
+//! step is one control period of the board, with the sensor readings the
+//! host's plant gives, and answers with the drive the board's outputs set.
+//!
+//! **Time.** The timer clocks (TIM1-8: the control tick, the monotonic,
+//! the PWM and its ADC trigger; and the IWDG) run only inside a host step,
+//! one control period of 168 000 cycles each (a period's middle to the
+//! next's, the TIM7 tick at its start; see `crate::plant`). Between steps
+//! they are held ([`crate::periph::Peripherals::set_hold`]) while the core,
+//! USART2 and its DMA run on at 115 200 Bd: the host's frames arrive, the
+//! board's tasks answer them and the UART sends what they queued, until
+//! the board is quiet (asleep in `WFI`, no transfer under way). So a
+//! command takes effect before the next tick, as on the in-process and
+//! QEMU links, and nothing depends on the host's speed: a run is a
+//! function of the image and the host's inputs.
+//!
+//! **Telemetry every tick.** The image streams telemetry on its UART every
+//! 20th tick (`delta_board_logic::interface::UART_TELEMETRY_DECIMATION`).
+//! A lockstep host needs every tick's: before each step the harness sets
+//! the tick's decimation counter (`delta_board_logic::interface::Decimator`,
+//! a word of the image's RAM found at boot as the only word that counts
+//! 0..19 once per tick) so that the record is due, as a debug probe could.
+//! The image itself is not changed.
+//!
+//! **Wire format** (little-endian). Host to board: `B` frame (boot with
+//! these sensor readings, before anything else), `R` u16 n, n bytes (to
+//! USART2 RX), `T` frame u16 n, n bytes (the bytes, then one control
+//! period with the frame), `I` u8 (an injection: 1 hang the next tick, 2
+//! fault it, 3 break input active, 4 released). A frame is 3 × i32 encoder
+//! counts and 3 × i16 force counts. Board to host, for each message: `S`
+//! u32 n, n bytes (what USART2 sent), or for `T` `A` 3 × i16 duty, u8
+//! brake (of the period's drive), u8 flags (1: drivers enabled, 2: MOE,
+//! 4: a reset came), u32 tick instructions, u32 n, n bytes; `E` u32 n, a
+//! message when the board stopped.
+
+use std::io::{self, BufReader, BufWriter, Read, Write};
+use std::net::TcpListener;
+
+use delta_proto::{Actuation, SensorFrame};
+use delta_sim::SimConfig;
+
+use crate::periph::UART_CHAR_CYCLES;
+use crate::plant::{drive, PERIOD_CYCLES};
+use crate::serve::BOOT_PERIODS;
+use crate::{Board, Injection, Stop};
+
+/// RAM the decimation counter is looked for in (SRAM).
+const SRAM: (u32, usize) = (0x2000_0000, 128 << 10);
+/// Periods of the boot the counter is watched over.
+const WATCH_PERIODS: usize = 60;
+/// The image's UART telemetry decimation.
+const DECIMATION: u32 = 20;
+/// The longest a drain runs with the board busy and the UART silent,
+/// characters (a task that never ends: a hung tick).
+const BUSY_CHARS: u32 = 8;
+
+/// What can stop a lockstep session.
+#[derive(Debug)]
+pub enum LockstepError {
+    /// The core locked up.
+    Board(Stop),
+    /// Not exactly one word of RAM counts the decimation (the image changed).
+    Decimator(usize),
+}
+
+impl std::fmt::Display for LockstepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LockstepError::Board(s) => write!(f, "the virtual board stopped: {s:?}"),
+            LockstepError::Decimator(n) => write!(
+                f,
+                "found {n} words of RAM counting the telemetry decimation, not one: \
+                 the image's tick is not what the harness knows"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LockstepError {}
+
+/// What one step gave.
+#[derive(Debug, Clone, Default)]
+pub struct Step {
+    /// The drive of the period.
+    pub actuation: Actuation,
+    /// The motor drivers were enabled at the period's middle.
+    pub drivers_enabled: bool,
+    /// TIM1's main output enable.
+    pub moe: bool,
+    /// The board reset during the step (watchdog or software).
+    pub reset: bool,
+    /// Instructions of the control tick(s) in the period.
+    pub tick_instructions: u64,
+    /// What USART2 sent.
+    pub sent: Vec<u8>,
+}
+
+/// The board in lockstep with a host's plant (see the module docs).
+#[derive(Debug)]
+pub struct Lockstep {
+    /// The virtual board.
+    pub board: Board,
+    decimator: u32,
+    duty_full_scale: i16,
+}
+
+fn present(board: &mut Board, frame: &SensorFrame) {
+    let inputs = &mut board.periph().inputs;
+    inputs.encoder_counts = frame.encoder_counts;
+    inputs.force_adc = frame
+        .force_counts
+        .map(|c| (2048 + i32::from(c)).clamp(0, 4095) as u16);
+}
+
+impl Lockstep {
+    /// Boots `board` for [`BOOT_PERIODS`] with the sensors at `frame`
+    /// (the host's plant at power-up), finds the decimation counter, and
+    /// holds the timers at the middle of a period. Returns what USART2
+    /// sent meanwhile.
+    pub fn boot(mut board: Board, frame: &SensorFrame) -> Result<(Self, Vec<u8>), LockstepError> {
+        present(&mut board, frame);
+        let watch_from = BOOT_PERIODS as usize - WATCH_PERIODS;
+        let mut seen: Vec<Vec<u8>> = Vec::with_capacity(WATCH_PERIODS);
+        for k in 0..BOOT_PERIODS as usize {
+            let mid = next_mid(&mut board);
+            board.run_until(mid).map_err(LockstepError::Board)?;
+            if k >= watch_from {
+                seen.push(board.peek_bytes(SRAM.0, SRAM.1));
+            }
+        }
+        let word =
+            |snap: &[u8], i: usize| u32::from_le_bytes([snap[i], snap[i + 1], snap[i + 2], snap[i + 3]]);
+        let found: Vec<u32> = (0..SRAM.1)
+            .step_by(4)
+            .filter(|&i| {
+                seen.windows(2).all(|w| {
+                    let (a, b) = (word(&w[0], i), word(&w[1], i));
+                    a < DECIMATION && b == (a + 1) % DECIMATION
+                })
+            })
+            .map(|i| SRAM.0 + i as u32)
+            .collect();
+        if found.len() != 1 {
+            return Err(LockstepError::Decimator(found.len()));
+        }
+        let mut me = Self {
+            board,
+            decimator: found[0],
+            duty_full_scale: SimConfig::default().spec.duty_full_scale,
+        };
+        me.board.set_hold(true);
+        let sent = me.drain()?;
+        Ok((me, sent))
+    }
+
+    /// Where the decimation counter is.
+    pub fn decimator(&self) -> u32 {
+        self.decimator
+    }
+
+    /// Runs the held board until it is quiet; returns what USART2 sent.
+    fn drain(&mut self) -> Result<Vec<u8>, LockstepError> {
+        let mut silent = 0;
+        loop {
+            if self.board.quiet() {
+                break;
+            }
+            let busy = {
+                let p = self.board.periph();
+                p.rx_busy() || p.tx_busy()
+            };
+            silent = if busy { 0 } else { silent + 1 };
+            if silent > BUSY_CHARS {
+                break;
+            }
+            let to = self.board.cycles() + UART_CHAR_CYCLES;
+            self.board.run_until(to).map_err(LockstepError::Board)?;
+        }
+        Ok(self.board.take_sent())
+    }
+
+    /// Host bytes to USART2 RX, taken with the timers held.
+    pub fn uart(&mut self, bytes: &[u8]) -> Result<Vec<u8>, LockstepError> {
+        self.board.send(bytes);
+        self.drain()
+    }
+
+    /// `rx` to USART2 RX (timers held), then one control period with the
+    /// sensors at `frame`, its tick's telemetry due.
+    pub fn step(&mut self, frame: &SensorFrame, rx: &[u8]) -> Result<Step, LockstepError> {
+        let mut sent = if rx.is_empty() { Vec::new() } else { self.uart(rx)? };
+        present(&mut self.board, frame);
+        self.board.poke(self.decimator, DECIMATION - 1);
+        let (before, _) = self.board.tick_instructions();
+        let resets = self.board.resets;
+        self.board.set_hold(false);
+        let mid = next_mid(&mut self.board);
+        self.board.run_until(mid).map_err(LockstepError::Board)?;
+        self.board.set_hold(true);
+        let out = self.board.periph().outputs();
+        let actuation = drive(&out, self.duty_full_scale);
+        let tick_instructions = self.board.tick_instructions().0 - before;
+        sent.extend(self.drain()?);
+        Ok(Step {
+            actuation,
+            drivers_enabled: out.drivers_enabled,
+            moe: out.moe,
+            reset: self.board.resets != resets,
+            tick_instructions,
+            sent,
+        })
+    }
+
+    /// An injection: into the next tick (`Hang`, `Fault`), or the break
+    /// input held active or released.
+    pub fn inject(&mut self, what: u8) {
+        match what {
+            1 => self.board.inject = Some(Injection::Hang),
+            2 => self.board.inject = Some(Injection::Fault),
+            3 => self.board.periph().inputs.break_active = true,
+            4 => self.board.periph().inputs.break_active = false,
+            _ => {}
+        }
+    }
+}
+
+/// The core cycle of the next period's middle in the timers' time (the
+/// board's clocks not held).
+fn next_mid(board: &mut Board) -> u64 {
+    let t = board.periph().timer_cycles();
+    let mut mid = (t / PERIOD_CYCLES) * PERIOD_CYCLES + PERIOD_CYCLES / 2;
+    if mid <= t {
+        mid += PERIOD_CYCLES;
+    }
+    board.cycles() + (mid - t)
+}
+
+fn read_frame(r: &mut impl Read) -> io::Result<SensorFrame> {
+    let mut b = [0u8; 18];
+    r.read_exact(&mut b)?;
+    let i = |o: usize| i32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
+    let h = |o: usize| i16::from_le_bytes([b[o], b[o + 1]]);
+    Ok(SensorFrame {
+        encoder_counts: [i(0), i(4), i(8)],
+        force_counts: [h(12), h(14), h(16)],
+    })
+}
+
+fn read_bytes(r: &mut impl Read) -> io::Result<Vec<u8>> {
+    let mut n = [0u8; 2];
+    r.read_exact(&mut n)?;
+    let mut v = vec![0u8; usize::from(u16::from_le_bytes(n))];
+    r.read_exact(&mut v)?;
+    Ok(v)
+}
+
+fn sent_reply(tag: u8, bytes: &[u8]) -> Vec<u8> {
+    let mut v = Vec::with_capacity(5 + bytes.len());
+    v.push(tag);
+    v.extend((bytes.len() as u32).to_le_bytes());
+    v.extend(bytes);
+    v
+}
+
+fn step_reply(s: &Step) -> Vec<u8> {
+    let mut v = vec![b'A'];
+    for d in s.actuation.duty {
+        v.extend(d.to_le_bytes());
+    }
+    v.push(u8::from(s.actuation.brake));
+    v.push(u8::from(s.drivers_enabled) | u8::from(s.moe) << 1 | u8::from(s.reset) << 2);
+    v.extend((s.tick_instructions.min(u64::from(u32::MAX)) as u32).to_le_bytes());
+    v.extend((s.sent.len() as u32).to_le_bytes());
+    v.extend(&s.sent);
+    v
+}
+
+/// Listens on 127.0.0.1:`port` (`ready` called then), accepts one host and
+/// runs its session (see the module documentation) until it hangs up.
+/// Returns the steps run.
+pub fn serve(board: Board, port: u16, ready: impl FnOnce()) -> Result<u64, String> {
+    let listener =
+        TcpListener::bind(("127.0.0.1", port)).map_err(|e| format!("cannot listen on port {port}: {e}"))?;
+    ready();
+    let (stream, _) = listener
+        .accept()
+        .map_err(|e| format!("cannot accept the host on port {port}: {e}"))?;
+    let _ = stream.set_nodelay(true);
+    let io_err = |e: io::Error| format!("the host's socket failed: {e}");
+    let mut r = BufReader::new(stream.try_clone().map_err(io_err)?);
+    let mut w = BufWriter::new(stream);
+    let mut board = Some(board);
+    let mut ls: Option<Lockstep> = None;
+    let mut steps = 0u64;
+    loop {
+        let mut tag = [0u8; 1];
+        match r.read_exact(&mut tag) {
+            Ok(()) => {}
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::UnexpectedEof | io::ErrorKind::ConnectionReset
+                ) =>
+            {
+                return Ok(steps)
+            }
+            Err(e) => return Err(io_err(e)),
+        }
+        let reply: Result<Vec<u8>, LockstepError> = match (tag[0], ls.as_mut()) {
+            (b'B', None) => {
+                let frame = read_frame(&mut r).map_err(io_err)?;
+                let b = board.take().ok_or("a second boot")?;
+                match Lockstep::boot(b, &frame) {
+                    Ok((l, sent)) => {
+                        ls = Some(l);
+                        Ok(sent_reply(b'S', &sent))
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+            (b'R', Some(l)) => {
+                let bytes = read_bytes(&mut r).map_err(io_err)?;
+                l.uart(&bytes).map(|sent| sent_reply(b'S', &sent))
+            }
+            (b'T', Some(l)) => {
+                let frame = read_frame(&mut r).map_err(io_err)?;
+                let bytes = read_bytes(&mut r).map_err(io_err)?;
+                steps += 1;
+                l.step(&frame, &bytes).map(|s| step_reply(&s))
+            }
+            (b'I', Some(l)) => {
+                let mut what = [0u8; 1];
+                r.read_exact(&mut what).map_err(io_err)?;
+                l.inject(what[0]);
+                Ok(sent_reply(b'S', &[]))
+            }
+            (t, _) => return Err(format!("unexpected message {t:#04x} from the host")),
+        };
+        match reply {
+            Ok(v) => w.write_all(&v).map_err(io_err)?,
+            Err(e) => {
+                let msg = e.to_string();
+                let _ = w.write_all(&sent_reply(b'E', msg.as_bytes()));
+                let _ = w.flush();
+                return Err(msg);
+            }
+        }
+        w.flush().map_err(io_err)?;
+    }
+}

@@ -1,0 +1,103 @@
+//! `host-sim run --link vboard` against `--link in-process`: the release
+//! image of `firmware/stm32f407` on the virtual board, in lockstep with the
+//! run's plant (`delta_link::vboard::VboardLink`), homes and runs the walls
+//! scenario; its samples are compared with the controller in this process
+//! column by column. Builds the virtual board and the image when they are
+//! missing (cargo decides; before anything is compared). Nothing here is
+//! timed: the board's time is its instruction count.
+
+use std::path::{Path, PathBuf};
+
+use delta_link::LinkSpec;
+use delta_proto::Strategy;
+use host_sim::params::Params;
+use host_sim::run::{run_one, RunSpec, Scenario};
+
+/// The walls run of `strategy` for `duration_s` at 1 kHz on `link` under
+/// `base`.
+fn walls(base: &Path, link: &LinkSpec, strategy: Strategy, duration_s: f64) -> PathBuf {
+    let out = base.join(format!("{}-{}", strategy.name(), link));
+    let spec = RunSpec {
+        strategy,
+        scenario: Scenario::Walls,
+        duration_s,
+        rate_hz: 1000.0,
+        seed: 1,
+        out: out.clone(),
+        progress: false,
+        faults: Default::default(),
+    };
+    run_one(&spec, &Params::default(), link).unwrap_or_else(|e| panic!("{strategy:?} on {link}: {e}"));
+    out
+}
+
+/// Rows of samples.csv: the numbers of each row and its state.
+fn rows(dir: &Path) -> Vec<(Vec<f64>, String)> {
+    let text = std::fs::read_to_string(dir.join("samples.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            let state = f.pop().unwrap_or_default().to_owned();
+            (f.iter().map(|v| v.parse::<f64>().unwrap()).collect(), state)
+        })
+        .collect()
+}
+
+/// How two runs' samples differ.
+#[derive(Debug, Default)]
+struct Diff {
+    rows: usize,
+    identical_rows: usize,
+    states_differ: usize,
+    /// max |Δ| of the true position (x, y, z), m.
+    x_m: f64,
+    /// max |Δ| of the device's position estimate, m.
+    x_est_m: f64,
+    /// max |Δ| of the measured force, N.
+    force_meas_n: f64,
+    /// max |Δ| of the motor voltages, V.
+    voltage_v: f64,
+}
+
+fn diff(a: &[(Vec<f64>, String)], b: &[(Vec<f64>, String)]) -> Diff {
+    let mut d = Diff {
+        rows: a.len().min(b.len()),
+        ..Diff::default()
+    };
+    let max = |ra: &[f64], rb: &[f64], cols: std::ops::Range<usize>| {
+        cols.map(|c| (ra[c] - rb[c]).abs()).fold(0.0, f64::max)
+    };
+    for ((ra, sa), (rb, sb)) in a.iter().zip(b) {
+        if ra == rb && sa == sb {
+            d.identical_rows += 1;
+        }
+        if sa != sb {
+            d.states_differ += 1;
+        }
+        // Columns: t, x(3), x_ref(3), x_est(3), f_meas(3), f_ref(3), f_user(3), u(3), theta(3).
+        d.x_m = d.x_m.max(max(ra, rb, 1..4));
+        d.x_est_m = d.x_est_m.max(max(ra, rb, 7..10));
+        d.force_meas_n = d.force_meas_n.max(max(ra, rb, 10..13));
+        d.voltage_v = d.voltage_v.max(max(ra, rb, 19..22));
+    }
+    d
+}
+
+/// The impedance walls run on the board image homes, activates at the same
+/// tick and follows the in-process run.
+#[test]
+fn walls_run_on_the_board_image_follows_the_in_process_run() {
+    let base = std::env::temp_dir().join(format!("delta-tests-vboard-{}", std::process::id()));
+    let strategy = Strategy::Impedance;
+    let v = walls(&base, &LinkSpec::Vboard, strategy, 1.5);
+    let i = walls(&base, &LinkSpec::IN_PROCESS, strategy, 1.5);
+    let (rv, ri) = (rows(&v), rows(&i));
+    let d = diff(&rv, &ri);
+    println!("{strategy:?}: {d:?}");
+    let report = std::fs::read_to_string(v.join("firmware_report.txt")).unwrap();
+    println!("{report}");
+    assert_eq!(rv.len(), ri.len(), "samples.csv rows");
+    assert_eq!(d.states_differ, 0, "{d:?}");
+    let _ = std::fs::remove_dir_all(&base);
+}
