@@ -433,7 +433,7 @@ pub struct VboardLink {
     pub last_step: Option<BoardStep>,
     /// Steps run.
     pub steps: u64,
-    /// Instructions of every step's control tick, in order.
+    /// Instructions of the control tick of every step in Active, in order.
     pub tick_instructions: Vec<u32>,
 }
 
@@ -567,7 +567,9 @@ impl DeviceLink for VboardLink {
             telemetry = Some(t);
         }
         self.steps += 1;
-        self.tick_instructions.push(step.tick_instructions);
+        if telemetry.is_some_and(|t| t.state == delta_proto::StateId::Active) {
+            self.tick_instructions.push(step.tick_instructions);
+        }
         self.last_step = Some(step);
         let telemetry = telemetry.ok_or_else(|| LinkError::Protocol {
             link: LINK.into(),
@@ -626,8 +628,9 @@ impl DeviceLink for VboardLink {
         let max = ticks.last().copied().unwrap_or(0);
         let log = self.end();
         Ok(Some(format!(
-            "vboard: steps={} tick_instructions_median={median} tick_instructions_max={max}\n{log}\n",
-            self.steps
+            "vboard: steps={} active_ticks={} tick_instructions_median={median} tick_instructions_max={max}\n{log}\n",
+            self.steps,
+            ticks.len()
         )))
     }
 }

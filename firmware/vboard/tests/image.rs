@@ -180,7 +180,15 @@ fn an_emergency_stop_gates_the_outputs_on_the_image() {
         },
         50,
     );
-    assert!(matches!(reply[0], DeviceMsg::Applied { seq: 1, .. }), "{reply:?}");
+    // The acknowledgement (the `commands` task) and the `Fault` event (the
+    // tick, through the receive interrupt's urgent path) in either order:
+    // which comes first depends on where in the period the frame lands.
+    assert!(
+        reply
+            .iter()
+            .any(|m| matches!(m, DeviceMsg::Applied { seq: 1, .. })),
+        "{reply:?}"
+    );
     assert!(
         reply.iter().any(|m| matches!(m, DeviceMsg::Fault { .. })),
         "a Fault event: {reply:?}"

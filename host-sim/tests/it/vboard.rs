@@ -47,7 +47,6 @@ fn rows(dir: &Path) -> Vec<(Vec<f64>, String)> {
 /// How two runs' samples differ.
 #[derive(Debug, Default)]
 struct Diff {
-    rows: usize,
     identical_rows: usize,
     states_differ: usize,
     /// max |Δ| of the true position (x, y, z), m.
@@ -61,10 +60,7 @@ struct Diff {
 }
 
 fn diff(a: &[(Vec<f64>, String)], b: &[(Vec<f64>, String)]) -> Diff {
-    let mut d = Diff {
-        rows: a.len().min(b.len()),
-        ..Diff::default()
-    };
+    let mut d = Diff::default();
     let max = |ra: &[f64], rb: &[f64], cols: std::ops::Range<usize>| {
         cols.map(|c| (ra[c] - rb[c]).abs()).fold(0.0, f64::max)
     };
@@ -84,20 +80,38 @@ fn diff(a: &[(Vec<f64>, String)], b: &[(Vec<f64>, String)]) -> Diff {
     d
 }
 
-/// The impedance walls run on the board image homes, activates at the same
-/// tick and follows the in-process run.
+/// Instructions of the control tick on the image (`firmware_report.txt`:
+/// median, max).
+fn tick_instructions(dir: &Path) -> (u64, u64) {
+    let report = std::fs::read_to_string(dir.join("firmware_report.txt")).unwrap();
+    let field = |key: &str| {
+        delta_link::qemu::report_field(&report, "vboard:", key)
+            .unwrap_or_else(|| panic!("no {key} in the report:\n{report}"))
+    };
+    (field("tick_instructions_median"), field("tick_instructions_max"))
+}
+
+/// Every strategy's walls run on the board image homes, activates at the
+/// same tick and is in the same controller state every tick as the
+/// in-process run; the plant's trajectory stays within the bounds below
+/// (measured: `docs/virtual-board.md`).
 #[test]
-fn walls_run_on_the_board_image_follows_the_in_process_run() {
+fn walls_runs_on_the_board_image_follow_the_in_process_runs() {
     let base = std::env::temp_dir().join(format!("delta-tests-vboard-{}", std::process::id()));
-    let strategy = Strategy::Impedance;
-    let v = walls(&base, &LinkSpec::Vboard, strategy, 1.5);
-    let i = walls(&base, &LinkSpec::IN_PROCESS, strategy, 1.5);
-    let (rv, ri) = (rows(&v), rows(&i));
-    let d = diff(&rv, &ri);
-    println!("{strategy:?}: {d:?}");
-    let report = std::fs::read_to_string(v.join("firmware_report.txt")).unwrap();
-    println!("{report}");
-    assert_eq!(rv.len(), ri.len(), "samples.csv rows");
-    assert_eq!(d.states_differ, 0, "{d:?}");
+    for strategy in Strategy::ALL {
+        let v = walls(&base, &LinkSpec::Vboard, strategy, 1.0);
+        let i = walls(&base, &LinkSpec::IN_PROCESS, strategy, 1.0);
+        let (rv, ri) = (rows(&v), rows(&i));
+        let d = diff(&rv, &ri);
+        let (median, max) = tick_instructions(&v);
+        println!("{strategy:?}: tick instructions median {median} max {max}; {d:?}");
+        assert_eq!(rv.len(), ri.len(), "{strategy:?}: samples.csv rows");
+        assert_eq!(d.states_differ, 0, "{strategy:?}: {d:?}");
+        // The pin-level drive (TIM1 at 4 200 steps against the duty's
+        // ±10 000) and the board's boot tare of the force sensor move the
+        // plant a little off the in-process run: at most 1.31 mm measured
+        // (Admittance, Modal); 2 mm is the bound.
+        assert!(d.x_m < 2e-3 && d.x_est_m < 2e-3, "{strategy:?}: {d:?}");
+    }
     let _ = std::fs::remove_dir_all(&base);
 }
