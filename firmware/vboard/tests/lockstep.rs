@@ -100,3 +100,68 @@ fn each_step_is_one_tick_with_its_telemetry_and_commands_land_between_ticks() {
         "a Fault event in the same step: {msgs:?}"
     );
 }
+
+/// Boots the image in lockstep with the plant, says Hello and runs
+/// `steps` steps.
+fn booted(steps: u32) -> (Lockstep, delta_sim::PlantSim) {
+    let elf = delta_vboard::release_image().unwrap_or_else(|e| panic!("{e}"));
+    let mut plant = power_up_plant().expect("plant");
+    let (mut ls, _) = Lockstep::boot(Board::load(&elf).expect("loads"), &plant.sensors()).expect("boots");
+    ls.uart(&frame(&HostMsg::Hello {
+        protocol_version: PROTOCOL_VERSION,
+        host_seq: 0,
+    }))
+    .expect("runs");
+    for _ in 0..steps {
+        let s = ls
+            .step(&plant.sensors(), &frame(&HostMsg::Heartbeat))
+            .expect("runs");
+        plant.step(&s.actuation, &mut NoUser).expect("plant");
+    }
+    (ls, plant)
+}
+
+/// A tick that never returns (`board-hang`), in lockstep: the IWDG resets
+/// the board within its window (the run timeout is 20 ms: reset by the
+/// 22nd step), and after the reset the drivers are off. Until the reset
+/// the outputs keep what the last completed tick set (the image has no
+/// gate outside the tick): the steps with the drivers still enabled are
+/// counted and printed, not asserted away.
+#[test]
+fn a_hung_tick_in_lockstep_is_reset_by_the_iwdg_within_its_window() {
+    let (mut ls, mut plant) = booted(20);
+    ls.inject(1);
+    let mut on_while_hung = 0;
+    let mut reset_at = None;
+    for k in 1..=30u32 {
+        let s = ls.step(&plant.sensors(), &[]).expect("runs");
+        plant.step(&s.actuation, &mut NoUser).expect("plant");
+        if s.reset {
+            reset_at = Some(k);
+            assert!(!s.drivers_enabled, "drivers off after the reset: {s:?}");
+            break;
+        }
+        if s.drivers_enabled {
+            on_while_hung += 1;
+        }
+    }
+    println!(
+        "hung tick: IWDG reset in step {reset_at:?}; drivers enabled in {on_while_hung} hung steps before it"
+    );
+    let at = reset_at.expect("the IWDG reset the board");
+    assert!((19..=22).contains(&at), "reset in step {at}");
+}
+
+/// A tick that faults (`board-panic`), in lockstep: by the end of that
+/// step the HardFault handler has turned the outputs off (duty 0, MOE off,
+/// drivers disabled) and reset the board.
+#[test]
+fn a_faulting_tick_in_lockstep_turns_the_outputs_off_and_resets() {
+    let (mut ls, plant) = booted(20);
+    ls.inject(2);
+    let s = ls.step(&plant.sensors(), &[]).expect("runs");
+    assert!(s.reset, "the handler's reset came in the same step: {s:?}");
+    let out = ls.board.outputs_at_reset.expect("outputs at the reset");
+    assert_eq!(out.compare, [0; 3], "{out:?}");
+    assert!(!out.moe && !out.drivers_enabled, "{out:?}");
+}
