@@ -181,7 +181,7 @@ impl<T: Real> Configuration<T> {
     pub fn leg(&self, g: &Geometry<T>, leg: usize) -> Result<LegState<T>, KinematicsError> {
         let leg = leg % LEGS;
         let n = to_leg_frame(leg, &self.rod_m(leg)) / g.rod_of(leg);
-        let c3 = (n.y * n.y + n.z * n.z).sqrt();
+        let c3 = (n.y * n.y + n.z * n.z).sqrt_rn();
         if !(c3 > crate::real::<T>(1e-6)) {
             return Err(KinematicsError::Singular);
         }

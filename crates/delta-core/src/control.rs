@@ -35,7 +35,7 @@ use crate::Real;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::configuration::Configuration;
-use crate::dynamics::{DeltaModel, DynamicsError};
+use crate::dynamics::{DeltaModel, DynamicsError, GravityConstants};
 use crate::environment::{Environment, EnvironmentError, VirtualMass, VirtualMassParams, WallScene};
 use crate::error::KinematicsError;
 use crate::filters::{Discretisation, FilterError, FirstOrder, LeadLag, PerAxis};
@@ -780,6 +780,9 @@ fn check_tick<T: Real>(m: &Measurement<T>, dt_s: T) -> Result<(), ControlError> 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct OutputStage<T: Real> {
     model: DeltaModel<T>,
+    /// `model`'s gravity constants, kept from construction (the model
+    /// does not change after it): the tick computes G from them alone.
+    gravity: GravityConstants<T>,
     motor: MotorParams<T>,
     gravity_compensation: bool,
     saturate_output: bool,
@@ -790,6 +793,7 @@ impl<T: Real> OutputStage<T> {
         model.validate()?;
         motor.validate().map_err(ControlError::Motor)?;
         Ok(Self {
+            gravity: model.gravity_constants(),
             model,
             motor,
             gravity_compensation: p.gravity_compensation,
@@ -801,7 +805,7 @@ impl<T: Real> OutputStage<T> {
     fn task_voltage(&self, m: &Measurement<T>, effort_v: &Vector3<T>) -> Result<Vector3<T>, ControlError> {
         let mut u = m.configuration.jacobian.transpose() * effort_v;
         if self.gravity_compensation {
-            let g = self.model.gravity_at(&m.configuration)?;
+            let g = self.gravity.torques_at(&m.configuration)?;
             u += g / self.motor.alpha_nm_per_v();
         }
         Ok(u)
@@ -821,7 +825,7 @@ impl<T: Real> OutputStage<T> {
     /// G(θ) when the compensation is on, else zero, N·m.
     fn gravity_nm(&self, m: &Measurement<T>) -> Result<Vector3<T>, ControlError> {
         Ok(if self.gravity_compensation {
-            self.model.gravity_at(&m.configuration)?
+            self.gravity.torques_at(&m.configuration)?
         } else {
             Vector3::zeros()
         })
@@ -1267,7 +1271,7 @@ impl<T: Real> Controller<T> for PdGravityController<T> {
     fn step(&mut self, m: &Measurement<T>, dt_s: T) -> Result<Command<T>, ControlError> {
         check_tick(m, dt_s)?;
         let qd = *self.target_rad.get_or_insert(m.configuration.theta_rad);
-        let g = self.output.model.gravity_at(&m.configuration)?;
+        let g = self.output.gravity.torques_at(&m.configuration)?;
         let tau = (qd - m.configuration.theta_rad) * self.kp_nm_per_rad
             - m.theta_dot_rad_per_s * self.kd_nm_s_per_rad
             + g;

@@ -401,6 +401,41 @@ pub struct EquationTerms<T> {
     pub force_map: Matrix3<T>,
 }
 
+/// The constants of G in closed form ([`DeltaModel::gravity_at`]), from
+/// [`DeltaModel::gravity_constants`]: G = −(k_1 − k_r a_1/a_2)_i sin θ_i +
+/// (Σ_i k_r/a_2 + m_p g) Jᵀ e_z, each leg with its own a_1, a_2, m_1, m_r.
+/// They depend on the model's parameters only, not on the configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravityConstants<T> {
+    /// (k_1 − k_r a_1/a_2) per leg, N·m: the torque on the actuated joint
+    /// per unit sin θ_i1.
+    pub joint_nm: [T; LEGS],
+    /// Σ_i k_r/a_2 + m_p g, N: the weight carried at the platform's height
+    /// (a force along Z, mapped by Jᵀ e_z).
+    pub platform_n: T,
+}
+
+impl<T: Real> GravityConstants<T> {
+    /// G at a [`Configuration`], N·m: six multiplications and three
+    /// subtractions (the same numbers as [`DeltaModel::gravity_at`], bit
+    /// for bit). Control tick.
+    #[inline]
+    pub fn torques_at(&self, cfg: &Configuration<T>) -> Result<Vector3<T>, DynamicsError> {
+        let (joint, platform) = (&self.joint_nm, self.platform_n);
+        let j = &cfg.jacobian;
+        let tau = Vector3::new(
+            platform * j[(2, 0)] - joint[0] * cfg.sin_theta[0],
+            platform * j[(2, 1)] - joint[1] * cfg.sin_theta[1],
+            platform * j[(2, 2)] - joint[2] * cfg.sin_theta[2],
+        );
+        if tau.iter().all(|v| v.is_finite()) {
+            Ok(tau)
+        } else {
+            Err(KinematicsError::Singular.into())
+        }
+    }
+}
+
 fn check_finite<T: Real>(v: &Vector3<T>) -> Result<(), DynamicsError> {
     if v.iter().all(|c| c.is_finite()) {
         Ok(())
@@ -785,25 +820,14 @@ impl<T: Real> DeltaModel<T> {
     /// The same as Σ Φ_iᵀ G_i + m_p g Jᵀ e_z of section 4.3 (tests), without
     /// any leg quantity. Control tick (a dozen multiplications).
     pub fn gravity_at(&self, cfg: &Configuration<T>) -> Result<Vector3<T>, DynamicsError> {
-        let (joint, platform) = self.gravity_constants();
-        let j = &cfg.jacobian;
-        let tau = Vector3::new(
-            platform * j[(2, 0)] - joint[0] * cfg.sin_theta[0],
-            platform * j[(2, 1)] - joint[1] * cfg.sin_theta[1],
-            platform * j[(2, 2)] - joint[2] * cfg.sin_theta[2],
-        );
-        if tau.iter().all(|v| v.is_finite()) {
-            Ok(tau)
-        } else {
-            Err(KinematicsError::Singular.into())
-        }
+        self.gravity_constants().torques_at(cfg)
     }
 
-    /// ((k_1 − k_r a_1/a_2)_i, Σ_i k_r/a_2 + m_p g) of
-    /// [`DeltaModel::gravity_at`]. For a symmetric Delta the sum is
-    /// k_r/a_2 + k_r/a_2 + k_r/a_2, which rounds exactly as 3 k_r/a_2 (the
-    /// first addition is exact).
-    fn gravity_constants(&self) -> ([T; LEGS], T) {
+    /// The constants of [`DeltaModel::gravity_at`], computed once: the
+    /// controller keeps them from its configuration (they change only with
+    /// the model's parameters) and its tick needs only
+    /// [`GravityConstants::torques_at`]. Offline.
+    pub fn gravity_constants(&self) -> GravityConstants<T> {
         let g = &self.geometry;
         let mut joint = [T::zero(); LEGS];
         let mut per_height = [T::zero(); LEGS];
@@ -812,13 +836,15 @@ impl<T: Real> DeltaModel<T> {
             per_height[leg] = kr / g.rod_of(leg);
             joint[leg] = k1 - per_height[leg] * g.lower_arm_of(leg);
         }
-        (
-            joint,
-            per_height[0]
+        GravityConstants {
+            joint_nm: joint,
+            // For a symmetric Delta the sum is k_r/a_2 + k_r/a_2 + k_r/a_2,
+            // which rounds exactly as 3 k_r/a_2 (the first addition is exact).
+            platform_n: per_height[0]
                 + per_height[1]
                 + per_height[2]
                 + self.inertia.platform_mass_kg * self.gravity_m_per_s2,
-        )
+        }
     }
 
     /// Jᵀ(θ): maps a force on the platform, N, to joint torques, N·m, so that

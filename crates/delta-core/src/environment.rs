@@ -269,7 +269,7 @@ impl<T: Real> HalfSpace<T> {
 
     /// Signed distance (x − p)·n̂ from the plane, m (negative inside the wall).
     pub fn signed_distance_m(&self, position_m: &Vector3<T>) -> T {
-        let norm = self.normal.norm();
+        let norm = self.normal.norm_squared().sqrt_rn();
         if !gt(norm, T::zero()) {
             return T::zero();
         }
@@ -278,7 +278,7 @@ impl<T: Real> HalfSpace<T> {
 
     /// Contact geometry, or `None` in free space (or for a zero normal).
     pub fn contact(&self, position_m: &Vector3<T>) -> Option<Contact<T>> {
-        let norm = self.normal.norm();
+        let norm = self.normal.norm_squared().sqrt_rn();
         if !gt(norm, T::zero()) {
             return None;
         }
@@ -383,7 +383,7 @@ impl<T: Real> Sphere<T> {
     /// Contact geometry, or `None` in free space.
     pub fn contact(&self, position_m: &Vector3<T>) -> Option<Contact<T>> {
         let rel = position_m - self.centre_m;
-        let dist = rel.norm();
+        let dist = rel.norm_squared().sqrt_rn();
         let radial = if dist > T::zero() {
             rel / dist
         } else {

@@ -173,11 +173,11 @@ pub fn eigenvalue_moduli<T: Real>(m: &Matrix3<T>) -> Vector3<T> {
     let c = c2 + l * b;
     let disc = b * b - real::<T>(4.0) * c;
     let (m1, m2) = if disc >= T::zero() {
-        let sq = disc.sqrt();
+        let sq = disc.sqrt_rn();
         (((-b + sq) * real(0.5)).abs(), ((-b - sq) * real(0.5)).abs())
     } else {
         // complex pair: |λ|² = c
-        let modulus = c.abs().sqrt();
+        let modulus = c.abs().sqrt_rn();
         (modulus, modulus)
     };
     Vector3::new(l.abs(), m1, m2)

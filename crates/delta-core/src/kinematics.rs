@@ -90,7 +90,7 @@ pub fn ik_leg_roots<T: Real>(g: &Geometry<T>, leg: usize, x: &Vector3<T>) -> Res
     if !(r2.is_finite() && (e * e).is_finite()) || r2 <= T::zero() || e * e > r2 {
         return Err(unreachable);
     }
-    let r = r2.sqrt();
+    let r = r2.sqrt_rn();
     let phi = f.atan2(gg);
     let delta = (-e / r).max(-T::one()).min(T::one()).acos();
     let a = wrap_pi(phi + delta);
@@ -167,7 +167,7 @@ pub fn passive_angles<T: Real>(
         let (a, b, c) = (u.x, u.y, u.z);
         *slot = PassiveAngles {
             theta2_rad: (-b).atan2(c),
-            theta3_rad: a.atan2((b * b + c * c).sqrt()),
+            theta3_rad: a.atan2((b * b + c * c).sqrt_rn()),
         };
     }
     Ok(out)
@@ -308,7 +308,7 @@ fn closed_form_roots<T: Real>(
         return Err(KinematicsError::NotAssemblable);
     }
     // Numerically stable roots of the quadratic.
-    let sq = disc.sqrt();
+    let sq = disc.sqrt_rn();
     let q = if qb >= T::zero() {
         -(qb + sq) / two
     } else {

@@ -112,7 +112,7 @@ pub fn min_eigenvalue_symmetric<T: Real>(m: &Matrix3<T>) -> T {
         return q;
     }
     let six = three + three;
-    let p = (p2 / six).sqrt();
+    let p = (p2 / six).sqrt_rn();
     let (b00, b11, b22) = (d0 / p, d1 / p, d2 / p);
     let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
     let det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);

@@ -256,7 +256,7 @@ impl<T: Real> Object<T> {
         if m.friction > T::zero() {
             let v_t = x_dot_m_per_s - n * v_n;
             let vs = real::<T>(FRICTION_SMOOTHING_M_PER_S);
-            let scale = (v_t.norm_squared() + vs * vs).sqrt();
+            let scale = (v_t.norm_squared() + vs * vs).sqrt_rn();
             f -= v_t * (m.friction * f_n / scale);
         }
         f

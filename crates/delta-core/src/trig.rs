@@ -25,10 +25,19 @@
 //! no `__aeabi_d*` call is reachable from the tick), so they stay.
 
 /// Scalars with a `sincos` in their own precision (see the module
-/// documentation). Implemented for `f32` and `f64`.
+/// documentation) and a hardware square root. Implemented for `f32` and
+/// `f64`.
 pub trait Trig: Copy {
     /// (sin x, cos x), x in radians.
     fn sincos(self) -> (Self, Self);
+
+    /// √x, correctly rounded (IEEE 754), as `RealField::sqrt` gives it: the
+    /// same bits on every target for every x ≥ 0 (a negative x or NaN
+    /// gives NaN). On a hard-float Arm target (the Cortex-M4F) f32 uses the
+    /// FPU's `VSQRT.F32` ([`sqrt_f32`]): `libm`'s `sqrtf`, which
+    /// `nalgebra` calls in `no_std`, has no Arm path and computes the root
+    /// with integer arithmetic (about 55 instructions instead of one).
+    fn sqrt_rn(self) -> Self;
 }
 
 impl Trig for f32 {
@@ -36,12 +45,66 @@ impl Trig for f32 {
     fn sincos(self) -> (f32, f32) {
         sin_cos_f32(self)
     }
+
+    #[inline]
+    fn sqrt_rn(self) -> f32 {
+        sqrt_f32(self)
+    }
+}
+
+/// √x in f32, correctly rounded: `VSQRT.F32` on a hard-float Arm target,
+/// `libm`'s `sqrtf` (correctly rounded too, SSE's `sqrtss` on x86-64)
+/// elsewhere, so the firmware and the host compute the same bits. Control
+/// tick.
+///
+/// ```
+/// use delta_core::trig::sqrt_f32;
+///
+/// assert_eq!(sqrt_f32(2.0), 2.0f32.sqrt());
+/// assert_eq!(sqrt_f32(0.0), 0.0);
+/// assert!(sqrt_f32(-1.0).is_nan());
+/// ```
+#[inline]
+pub fn sqrt_f32(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        let mut bits = x.to_bits();
+        // SAFETY: the three instructions read and write `bits`' register
+        // and s15 (declared clobbered) and nothing else: no memory, no
+        // stack, no flags the compiler relies on (VSQRT may set FPSCR's
+        // cumulative exception bits, which nothing reads). Every
+        // hard-float (eabihf) Arm target has a VFP unit, and every VFP
+        // version has VSQRT.F32. (Through a core register: Rust's `sreg`
+        // operands need the double-precision `vfp2` feature, which the
+        // M4F's single-precision FPU lacks.)
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::asm!(
+                "vmov s15, {0}",
+                "vsqrt.f32 s15, s15",
+                "vmov {0}, s15",
+                inout(reg) bits,
+                out("s15") _,
+                options(pure, nomem, nostack),
+            );
+        }
+        f32::from_bits(bits)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        nalgebra::ComplexField::sqrt(x)
+    }
 }
 
 impl Trig for f64 {
     #[inline]
     fn sincos(self) -> (f64, f64) {
         nalgebra::ComplexField::sin_cos(self)
+    }
+
+    #[inline]
+    fn sqrt_rn(self) -> f64 {
+        nalgebra::ComplexField::sqrt(self)
     }
 }
 

@@ -223,3 +223,32 @@ fn overrides_equal_to_the_shared_values_change_no_bit() {
         );
     }
 }
+
+#[test]
+fn cached_gravity_constants_give_the_same_torques_bit_for_bit() {
+    // The controller keeps `gravity_constants()` from its configuration;
+    // its tick must compute exactly what `gravity_at` computes, on every
+    // leg of an as-built model, in both precisions.
+    let model = as_built();
+    let cached = model.gravity_constants();
+    let nominal = DeltaModel::<f64>::default().gravity_constants();
+    assert_ne!(
+        cached.joint_nm, nominal.joint_nm,
+        "the legs' masses and lengths enter the constants"
+    );
+    let model32 = model.cast::<f32>();
+    let cached32 = model32.gravity_constants();
+    for x in points() {
+        let theta = inverse_kinematics(&model.geometry, &x).unwrap();
+        let cfg = delta_core::Configuration::of(&model.geometry, &theta).unwrap();
+        let g = model.gravity_at(&cfg).unwrap();
+        assert_eq!(cached.torques_at(&cfg).unwrap(), g);
+        assert!(g.iter().all(|v| *v != 0.0));
+        let theta32 = theta.map(|v| v as f32);
+        let cfg32 = delta_core::Configuration::of(&model32.geometry, &theta32).unwrap();
+        assert_eq!(
+            cached32.torques_at(&cfg32).unwrap(),
+            model32.gravity_at(&cfg32).unwrap()
+        );
+    }
+}
