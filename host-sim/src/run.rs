@@ -104,9 +104,12 @@ pub struct RunSpec {
 /// it is off (`require_heartbeat = false`); the hardware default keeps it on.
 pub fn device_config(params: &Params, rate_hz: f64) -> DeviceConfig {
     let config = DeviceConfig::from_spec(params.device_spec().cast(), params.model().cast(), params.control);
+    // The friction compensation from the `[[legs]]` frictions and motors.
+    let legs = params.leg_params().map(|l| l.cast());
     DeviceConfig {
         tick_rate_hz: rate_hz as f32,
         require_heartbeat: false,
+        friction: delta_controller::FrictionCompensation::of_legs(&config.spec.motor, &legs),
         ..config
     }
 }
@@ -530,10 +533,14 @@ pub fn write_outputs(
 /// µs (the device reports its rate in the handshake, which is checked).
 fn require_builtin(config: &DeviceConfig, link: &LinkSpec) -> Result<()> {
     let builtin = device_config(&Params::default(), 1000.0);
-    if config.model != builtin.model || config.spec != builtin.spec || config.control != builtin.control {
+    if config.model != builtin.model
+        || config.spec != builtin.spec
+        || config.control != builtin.control
+        || config.friction != builtin.friction
+    {
         return Err(HostError::input(format!(
             "--link {link} runs the device's built-in parameters: drop the --params \
-             [geometry]/[inertia]/[world]/[motor]/[device]/[control] overrides"
+             [geometry]/[inertia]/[world]/[motor]/[device]/[control]/[[legs]] overrides"
         )));
     }
     if config.tick_rate_hz != builtin.tick_rate_hz {

@@ -196,6 +196,7 @@ impl App {
                 &config.limits,
                 config.period_s(),
                 config.derivative_cutoff_rad_per_s,
+                &config.friction.dry_nm,
             ),
             mode: Mode::Boot,
             homed: false,
@@ -335,7 +336,10 @@ impl App {
     /// encoder jump also forgets the homing (the counts' reference is
     /// lost), so ClearFault leads to Boot and a new Home.
     pub fn raise_fault(&mut self, kind: FaultKind) {
-        if matches!(kind, FaultKind::EncoderJump { .. }) {
+        if matches!(
+            kind,
+            FaultKind::EncoderJump { .. } | FaultKind::EncoderStuck { .. }
+        ) {
             // The encoders' reference is lost: re-home after ClearFault.
             self.homed = false;
         }
@@ -560,6 +564,7 @@ impl App {
                 &m.theta_dot_rad_per_s,
                 &self.applied_v,
                 &m.force_n,
+                &est.count_delta,
                 &self.config.model,
                 &self.config.spec,
                 &limits,
@@ -703,6 +708,13 @@ impl App {
         self.residual.residual_n()
     }
 
+    /// The last tick's unexplained joint torque, N·m, the stuck-encoder
+    /// check's input ([`ForceResidual::unexplained_nm`]; `None` while the
+    /// check does not run).
+    pub fn unexplained_torque_nm(&self) -> Option<Vector3<f32>> {
+        self.residual.unexplained_nm()
+    }
+
     /// Estimated winding temperature rise of each motor, K (I²t model).
     pub fn winding_rise_k(&self) -> [f32; 3] {
         self.monitor.winding_rise_k()
@@ -818,17 +830,26 @@ impl App {
             &self.config.limits,
         )
         .map_err(|e| FaultKind::Control(ControlError::Dynamics(e)))?;
+        let friction_v = self.friction_v(m);
         self.applied = Applied {
             force_n: r.force_n,
             saturated: r.saturated,
             stale,
         };
         Ok(Step {
-            voltage_v: r.voltage_v,
+            voltage_v: r.voltage_v + friction_v,
             reference_x_m: m.configuration.x_m,
             reference_force_n: force,
             passivity_dissipated_j: 0.0,
         })
+    }
+
+    /// The friction compensation of a rendering strategy's tick
+    /// ([`crate::friction`]), V.
+    fn friction_v(&self, m: &Measurement<f32>) -> Vector3<f32> {
+        self.config
+            .friction
+            .voltage_v(&m.configuration, &m.theta_dot_rad_per_s, &m.force_n)
     }
 
     fn active(&mut self, now_us: u64, est: &Estimate, commanded: &Commanded) -> Result<Step, FaultKind> {
@@ -850,8 +871,14 @@ impl App {
         let cmd = controller
             .step(&est.measurement, dt)
             .map_err(FaultKind::Control)?;
+        let friction_v = match strategy {
+            Strategy::Impedance | Strategy::Admittance | Strategy::Force | Strategy::Modal => {
+                self.friction_v(&est.measurement)
+            }
+            _ => Vector3::zeros(),
+        };
         Ok(Step {
-            voltage_v: cmd.voltage_v,
+            voltage_v: cmd.voltage_v + friction_v,
             reference_x_m: cmd.reference_x_m,
             reference_force_n: cmd.reference_force_n,
             passivity_dissipated_j: cmd.passivity_dissipated_j,

@@ -11,6 +11,7 @@ use delta_core::validate::{self, Invalid, Requirement};
 use delta_proto::{DeviceSpec, SpecError};
 
 use crate::force_command::ForceCommandConfig;
+use crate::friction::FrictionCompensation;
 use crate::identify::IdentifyConfig;
 use crate::limits::Limits;
 
@@ -165,6 +166,9 @@ pub struct Config {
     pub force_command: ForceCommandConfig,
     /// The identification mode's trajectory and bounds.
     pub identify: IdentifyConfig,
+    /// Per-leg friction compensation of the rendering strategies
+    /// ([`crate::friction`]; default: the spec's motor on every leg).
+    pub friction: FrictionCompensation,
 }
 
 impl Default for Config {
@@ -247,6 +251,7 @@ impl Config {
             control,
             force_command: ForceCommandConfig::default(),
             identify: IdentifyConfig::default(),
+            friction: FrictionCompensation::of_motor(&spec.motor),
         }
     }
 
@@ -288,6 +293,7 @@ impl Config {
             0.5 * self.tick_rate_hz,
         )?;
         self.force_command.validate()?;
+        self.friction.validate()?;
         if !self.identify.is_valid() {
             return Err(Invalid::new("identify", Requirement::Positive).into());
         }

@@ -42,6 +42,18 @@ pub enum FaultKind {
         /// Second difference of its counts over the tick.
         counts: i32,
     },
+    /// An encoder's count stayed put while the model says its joint must
+    /// move: the unexplained torque on the joint (the force sensor's share
+    /// minus the momentum observer's, [`crate::residual`]) exceeded what
+    /// its dry friction can hold
+    /// ([`Limits::encoder_stuck_friction_factor`](crate::Limits::encoder_stuck_friction_factor))
+    /// while the count did not change. Wire code `Encoder`, like a jump.
+    EncoderStuck {
+        /// Joint index, 0-2.
+        joint: u8,
+        /// The unexplained torque, N·m.
+        unexplained_nm: f32,
+    },
     /// A force reading beyond [`Limits::max_force_n`](crate::Limits::max_force_n).
     ForceRange {
         /// Axis 0-2 (X, Y, Z).
@@ -109,7 +121,7 @@ impl FaultKind {
             Self::SpeedLimit { .. } => FaultCode::SpeedLimit,
             Self::VelocityLimit { .. } => FaultCode::VelocityLimit,
             Self::WorkspaceLimit => FaultCode::WorkspaceLimit,
-            Self::EncoderJump { .. } => FaultCode::Encoder,
+            Self::EncoderJump { .. } | Self::EncoderStuck { .. } => FaultCode::Encoder,
             Self::ForceRange { .. } | Self::ForceRate { .. } => FaultCode::ForceSensor,
             Self::Thermal { .. } => FaultCode::Thermal,
             Self::Overrun { .. } => FaultCode::Overrun,
@@ -125,7 +137,9 @@ impl FaultKind {
     /// Detail for a fault report: the joint, axis or motor index, else 0.
     pub fn detail(self) -> u16 {
         match self {
-            Self::SpeedLimit { joint } | Self::EncoderJump { joint, .. } => u16::from(joint),
+            Self::SpeedLimit { joint }
+            | Self::EncoderJump { joint, .. }
+            | Self::EncoderStuck { joint, .. } => u16::from(joint),
             Self::ForceRange { axis, .. }
             | Self::ForceRate { axis, .. }
             | Self::ForceModelMismatch { axis, .. } => u16::from(axis),
@@ -150,6 +164,15 @@ impl fmt::Display for FaultKind {
             Self::WorkspaceLimit => write!(f, "fault: platform outside the workspace limits"),
             Self::EncoderJump { joint, counts } => {
                 write!(f, "fault: encoder {joint} jumped by {counts} counts")
+            }
+            Self::EncoderStuck {
+                joint,
+                unexplained_nm,
+            } => {
+                write!(
+                    f,
+                    "fault: encoder {joint} stuck ({unexplained_nm} N·m on its joint and no count)"
+                )
             }
             Self::ForceRange { axis, force_n } => {
                 write!(

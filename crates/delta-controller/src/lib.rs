@@ -27,6 +27,9 @@
 //!   (the host's force stream, its age, the shared output stage),
 //!   [`local_model`] (the double-buffered scene), [`specs`] (the
 //!   specifications record).
+//! * [`friction`]: the per-leg friction compensation of the rendering
+//!   strategies (Coulomb with a velocity dead zone, gated by the user's
+//!   power).
 //!
 //! The scalar is `f32` (the MCU's type); the same code runs in the firmware
 //! and in host simulation, deterministically.
@@ -40,6 +43,7 @@ pub mod device;
 pub mod estimator;
 pub mod fault;
 pub mod force_command;
+pub mod friction;
 pub mod hal;
 pub mod homing;
 pub mod identify;
@@ -58,6 +62,7 @@ pub use device::Device;
 pub use estimator::{counts_to_rad, Estimate, Estimator};
 pub use fault::FaultKind;
 pub use force_command::{ForceCommandConfig, ForceInput};
+pub use friction::FrictionCompensation;
 pub use homing::HomingPhase;
 pub use limits::{Limits, Monitor, ThermalModel};
 pub use local_model::LocalModel;

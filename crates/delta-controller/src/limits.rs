@@ -104,6 +104,22 @@ pub struct Limits {
     /// matching filter, rad/s (50, a time constant of 20 ms; at most half
     /// the tick rate).
     pub force_model_bandwidth_rad_per_s: f32,
+    /// Check the encoders for a stuck count while Active
+    /// ([`crate::residual`], [`FaultKind::EncoderStuck`]; true).
+    pub encoder_stuck_check: bool,
+    /// A joint whose count has not changed for at least this long, ms (10),
+    /// ...
+    pub encoder_stuck_still_ms: u32,
+    /// ... while the unexplained torque on it exceeds this factor times its
+    /// dry friction n c_i ([`crate::Config::friction`], the controller's
+    /// per-leg value) plus [`Limits::encoder_stuck_margin_nm`] (3.0: the
+    /// as-built friction tolerance ×0.5-3 of an uncalibrated device;
+    /// after identification a smaller factor is safe) ...
+    pub encoder_stuck_friction_factor: f32,
+    /// ... plus this, N·m (0.02: the gravity error of masses 20 % off) ...
+    pub encoder_stuck_margin_nm: f32,
+    /// ... for this long, ms (10), has a stuck encoder.
+    pub encoder_stuck_persistence_ms: u32,
     /// Winding temperature model.
     pub thermal: ThermalModel,
     /// This many overrun ticks in a row are a fault (3).
@@ -127,6 +143,11 @@ impl Default for Limits {
             force_model_persistence_ms: 20,
             force_model_settle_ms: 100,
             force_model_bandwidth_rad_per_s: 50.0,
+            encoder_stuck_check: true,
+            encoder_stuck_still_ms: 10,
+            encoder_stuck_friction_factor: 3.0,
+            encoder_stuck_margin_nm: 0.02,
+            encoder_stuck_persistence_ms: 10,
             thermal: ThermalModel::default(),
             max_consecutive_overruns: 3,
         }
@@ -171,6 +192,15 @@ impl Limits {
             validate::positive(name, v)?;
         }
         validate::finite("limits.workspace_min_z_m", self.workspace_min_z_m)?;
+        for (name, v) in [
+            (
+                "limits.encoder_stuck_friction_factor",
+                self.encoder_stuck_friction_factor,
+            ),
+            ("limits.encoder_stuck_margin_nm", self.encoder_stuck_margin_nm),
+        ] {
+            validate::non_negative(name, v)?;
+        }
         Ok(())
     }
 }

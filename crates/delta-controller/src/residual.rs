@@ -109,6 +109,9 @@ struct Running {
     lagged_force_n: Vector3<f32>,
     /// Consecutive ticks over the threshold.
     over_ticks: u32,
+    /// Consecutive ticks each still joint's unexplained torque was over
+    /// its threshold (the stuck-encoder check).
+    stuck_ticks: [u32; 3],
     /// Ticks since the start, up to the settling time.
     ticks: u32,
 }
@@ -158,17 +161,40 @@ pub struct ForceResidual {
     settle_ticks: u32,
     running: Option<Running>,
     residual_n: Option<Vector3<f32>>,
+    /// Ticks each joint's count has not changed (saturating).
+    still_ticks: [u32; 3],
+    /// [`Limits::encoder_stuck_still_ms`] in ticks.
+    still_min_ticks: u32,
+    /// [`Limits::encoder_stuck_persistence_ms`] in ticks (at least 1).
+    stuck_persistence_ticks: u32,
+    /// The unexplained torque a still joint may carry, N·m: factor × n c_i
+    /// + margin ([`Limits::encoder_stuck_friction_factor`]).
+    stuck_threshold_nm: [f32; 3],
+    unexplained_nm: Option<Vector3<f32>>,
 }
 
 impl ForceResidual {
     /// A check for ticks of `period_s` seconds with the bandwidth and the
     /// persistence of `limits` (validated: K_o dt < 1), for a velocity
-    /// estimate of cut-off `derivative_cutoff_rad_per_s`. Offline.
-    pub fn new(limits: &Limits, period_s: f32, derivative_cutoff_rad_per_s: f32) -> Self {
+    /// estimate of cut-off `derivative_cutoff_rad_per_s`, on legs whose dry
+    /// friction at the link is `dry_friction_nm` (n c_i, N·m). Offline.
+    pub fn new(
+        limits: &Limits,
+        period_s: f32,
+        derivative_cutoff_rad_per_s: f32,
+        dry_friction_nm: &[f32; 3],
+    ) -> Self {
         // Rounded to whole ticks (20 ms: 20 ticks at 1 kHz, 160 at 8 kHz).
+        let in_ticks = |ms: u32| (ms as f32 * 1.0e-3 / period_s + 0.5) as u32;
         let ticks = limits.force_model_persistence_ms as f32 * 1.0e-3 / period_s + 0.5;
         let settle = limits.force_model_settle_ms as f32 * 1.0e-3 / period_s + 0.5;
         Self {
+            still_ticks: [0; 3],
+            still_min_ticks: in_ticks(limits.encoder_stuck_still_ms),
+            stuck_persistence_ticks: in_ticks(limits.encoder_stuck_persistence_ms).max(1),
+            stuck_threshold_nm: dry_friction_nm
+                .map(|c| limits.encoder_stuck_friction_factor * c + limits.encoder_stuck_margin_nm),
+            unexplained_nm: None,
             settle_ticks: settle as u32,
             gain: limits.force_model_bandwidth_rad_per_s * period_s,
             lag: Lag::new(derivative_cutoff_rad_per_s, period_s),
@@ -187,7 +213,15 @@ impl ForceResidual {
     pub fn reset(&mut self) {
         self.running = None;
         self.residual_n = None;
+        self.unexplained_nm = None;
         self.legs_ready = 0;
+    }
+
+    /// The last tick's unexplained joint torque Jᵀ f − r, N·m: what the
+    /// force sensor says acts on each joint beyond what the observer
+    /// explains from its motion (`None` while the check is stopped).
+    pub fn unexplained_nm(&self) -> Option<Vector3<f32>> {
+        self.unexplained_nm
     }
 
     /// The last tick's residual f − J⁻ᵀ r, N (`None` while the check is
@@ -197,10 +231,14 @@ impl ForceResidual {
     }
 
     /// One tick: advances the observer with the configuration, θ̇, rad/s,
-    /// the voltages `applied_v`, V, applied since the last tick and the
-    /// force reading `force_n`, N; a fault when an axis's residual has
-    /// exceeded [`Limits::force_model_mismatch_n`] for the persistence.
-    /// Off ([`Limits::force_model_check`] false) it does nothing; near a
+    /// the voltages `applied_v`, V, applied since the last tick, the force
+    /// reading `force_n`, N, and the tick's count changes `count_delta`; a
+    /// fault when an axis's residual has exceeded
+    /// [`Limits::force_model_mismatch_n`] for the persistence, or when a
+    /// joint whose count has not moved carries more unexplained torque
+    /// than its friction can hold (a stuck encoder, see the module
+    /// documentation). Off ([`Limits::force_model_check`] and
+    /// [`Limits::encoder_stuck_check`] false) it does nothing; near a
     /// joint stop of `spec` (where the stop's torque is outside the model)
     /// it pauses, and starts from zero when the arm leaves it. Control
     /// tick.
@@ -211,12 +249,16 @@ impl ForceResidual {
         theta_dot_rad_per_s: &Vector3<f32>,
         applied_v: &Vector3<f32>,
         force_n: &Vector3<f32>,
+        count_delta: &[i32; 3],
         model: &DeltaModel<f32>,
         spec: &DeviceSpec<f32>,
         limits: &Limits,
         period_s: f32,
     ) -> Result<(), FaultKind> {
-        if !limits.force_model_check {
+        for (still, d) in self.still_ticks.iter_mut().zip(count_delta) {
+            *still = if *d == 0 { still.saturating_add(1) } else { 0 };
+        }
+        if !(limits.force_model_check || limits.encoder_stuck_check) {
             return Ok(());
         }
         let (low, high) = (
@@ -260,9 +302,10 @@ impl ForceResidual {
                 previous_force_n: *force_n,
                 lagged_force_n: *force_n,
                 over_ticks: 0,
+                stuck_ticks: [0; 3],
                 ticks: 0,
             });
-            self.residual_n = Some(Vector3::zeros());
+            self.residual_n = limits.force_model_check.then_some(Vector3::zeros());
             return Ok(());
         };
         s.lagged_torque_nm = self.lag.step(&s.lagged_torque_nm, &torque, &s.previous_torque_nm);
@@ -273,9 +316,27 @@ impl ForceResidual {
         s.r_nm = (p - s.integral_nm_s) * (self.gain / period_s);
         s.sensor_n += (s.lagged_force_n - s.sensor_n) * self.gain;
         let residual = external_force_n(cfg, &s.r_nm).map(|f| s.sensor_n - f);
-        self.residual_n = residual;
+        self.residual_n = residual.filter(|_| limits.force_model_check);
+        let unexplained = cfg.jacobian.transpose() * s.sensor_n - s.r_nm;
+        self.unexplained_nm = Some(unexplained);
         let mut worst: Option<(u8, f32)> = None;
-        if let Some(e) = residual {
+        let mut stuck: Option<(u8, f32)> = None;
+        let judging = s.ticks.saturating_add(1) >= self.settle_ticks;
+        for (joint, ((n, u), threshold)) in (0u8..).zip(
+            s.stuck_ticks
+                .iter_mut()
+                .zip(unexplained.iter())
+                .zip(self.stuck_threshold_nm),
+        ) {
+            let still = self.still_ticks[usize::from(joint)] >= self.still_min_ticks;
+            // A NaN counts as over.
+            let over = limits.encoder_stuck_check && judging && still && !(u.abs() <= threshold);
+            *n = if over { n.saturating_add(1) } else { 0 };
+            if *n >= self.stuck_persistence_ticks && stuck.is_none() {
+                stuck = Some((joint, *u));
+            }
+        }
+        if let (Some(e), true) = (residual, limits.force_model_check) {
             for (axis, v) in (0u8..).zip(e.iter()) {
                 // A NaN counts as over (never silently passes).
                 if !(v.abs() <= limits.force_model_mismatch_n)
@@ -296,6 +357,12 @@ impl ForceResidual {
             0
         };
         self.running = Some(s);
+        if let Some((joint, unexplained_nm)) = stuck {
+            return Err(FaultKind::EncoderStuck {
+                joint,
+                unexplained_nm,
+            });
+        }
         match worst {
             Some((axis, mismatch_n)) if s.over_ticks >= self.persistence_ticks => {
                 Err(FaultKind::ForceModelMismatch { axis, mismatch_n })

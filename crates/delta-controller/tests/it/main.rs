@@ -6,7 +6,9 @@
 mod app;
 mod application;
 mod common;
+mod friction;
 mod hal;
 mod homing;
 mod residual;
 mod robustness;
+mod stuck;

@@ -57,7 +57,14 @@ fn run(
                 (None, false) => {}
                 // M's three leg shares are refreshed first.
                 (None, true) if k < 2 => {}
-                (r, on) => panic!("tick {k}: residual {r:?} with the check {on}"),
+                // The check pauses within 0.05 rad of a joint stop (the
+                // friction-compensated platform slides along the walls
+                // there).
+                (None, true) if app.measurement().configuration.theta_rad.amax() > 1.45 - 0.05 => {}
+                (r, on) => panic!(
+                    "tick {k}: residual {r:?} with the check {on} at θ = {:?}",
+                    app.measurement().configuration.theta_rad
+                ),
             }
         } else if let State::Fault(kind) = app.state() {
             out.detected_after_ticks = Some(k - inject_at);
