@@ -242,6 +242,8 @@ fn the_matrix_stays_within_its_limits() {
         "stall",
         "encoder-glitch",
         "encoder-jump",
+        // The stuck-encoder check (delta_controller::residual).
+        "encoder-stuck",
         "force-spike",
         "force-saturation",
         // The force sensor against the model (delta_controller::residual).
@@ -251,5 +253,51 @@ fn the_matrix_stays_within_its_limits() {
     ] {
         assert_eq!(row(caught)["detected"], true, "{caught}");
     }
+    // Issue 20 item 5: within 30 ms and 5 mm (it was 300 ms and 37 mm).
+    let stuck = row("encoder-stuck");
+    assert!(stuck["detect_ms"].as_f64().unwrap() <= 30.0, "{stuck}");
+    assert!(stuck["max_penetration_m"].as_f64().unwrap() <= 5e-3, "{stuck}");
     assert!(out.join("faults.txt").exists() && out.join("faults.json").exists());
+}
+
+/// Issue 20 item 5: a stuck encoder (joint 0, from 0.6 s) faults every
+/// rendering strategy within 30 ms with at most 5 mm of platform travel
+/// since the freeze (and as far from the fault-free run's path); the
+/// fault is the stuck-encoder check's (wire code `encoder`).
+#[test]
+fn a_stuck_encoder_faults_every_strategy_within_30_ms_and_5_mm() {
+    for strategy in [
+        Strategy::Impedance,
+        Strategy::Admittance,
+        Strategy::Force,
+        Strategy::Modal,
+    ] {
+        let clean = simulate(strategy, 0.8, "");
+        assert_eq!(first_fault_ms(&clean), None, "{strategy}");
+        let r = simulate(strategy, 0.8, "encoder-stuck");
+        let at = r
+            .samples
+            .iter()
+            .position(|s| s.state == StateId::Fault)
+            .unwrap_or_else(|| panic!("{strategy}: not detected"));
+        let start = r
+            .samples
+            .iter()
+            .position(|s| s.t_s >= host_sim::faults::DEFAULT_START_S - 1e-9)
+            .unwrap();
+        let detect_ms = (r.samples[at].t_s - r.samples[start].t_s) * 1e3;
+        let dist = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let travel_m = dist(r.samples[at].x_m, r.samples[start].x_m);
+        let off_path_m = dist(r.samples[at].x_m, clean.samples[at].x_m);
+        eprintln!(
+            "{strategy}: after {detect_ms:.0} ms, {:.2} mm travel, {:.2} mm off the fault-free path",
+            travel_m * 1e3,
+            off_path_m * 1e3
+        );
+        assert!(detect_ms <= 30.0, "{strategy}: {detect_ms} ms");
+        assert!(travel_m <= 5e-3 && off_path_m <= 5e-3, "{strategy}");
+        assert_eq!(r.summary.fault.as_deref(), Some("encoder"), "{strategy}");
+    }
 }
