@@ -167,7 +167,9 @@ pub struct Config {
     /// The identification mode's trajectory and bounds.
     pub identify: IdentifyConfig,
     /// Per-leg friction compensation of the rendering strategies
-    /// ([`crate::friction`]; default: the spec's motor on every leg).
+    /// ([`crate::friction`]; default: the spec's motor on every leg,
+    /// disabled; `host-sim` enables it when `--params` gives per-leg
+    /// friction, e.g. `identified.toml`).
     pub friction: FrictionCompensation,
 }
 

@@ -57,7 +57,9 @@ use delta_core::validate::{self, Invalid};
 /// Per-leg friction compensation settings (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionCompensation {
-    /// Compensate at all (true).
+    /// Compensate at all (true when built from per-leg friction,
+    /// [`FrictionCompensation::of_legs`]; false by default: the
+    /// compensation needs the device's identified friction).
     pub enabled: bool,
     /// n c_i: the Coulomb friction of each leg at the link, N·m (the leg's
     /// c and the gear ratio).
@@ -81,8 +83,14 @@ pub struct FrictionCompensation {
 impl FrictionCompensation {
     /// The compensation of three legs with the shared `motor` and the
     /// per-leg overrides `legs` (K_T, R, c, b where set;
-    /// [`LegParams::motor`]). Offline.
+    /// [`LegParams::motor`]). Enabled when a leg gives its own friction
+    /// (`[[legs]]` `dry_friction_nm` or `viscous_friction_nm_s_per_rad`,
+    /// as the identification's `identified.toml` does): the compensation
+    /// runs from identified friction only. Offline.
     pub fn of_legs(motor: &MotorParams<f32>, legs: &[LegParams<f32>; 3]) -> Self {
+        let identified = legs
+            .iter()
+            .any(|l| l.dry_friction_nm.is_some() || l.viscous_friction_nm_s_per_rad.is_some());
         let mut dry_nm = [0.0; 3];
         let mut viscous_nm_s_per_rad = [0.0; 3];
         let mut volts_per_nm = [0.0; 3];
@@ -94,7 +102,7 @@ impl FrictionCompensation {
             volts_per_nm[i] = 1.0 / m.alpha_nm_per_v();
         }
         Self {
-            enabled: true,
+            enabled: identified,
             dry_nm,
             viscous_nm_s_per_rad,
             volts_per_nm,
@@ -104,7 +112,8 @@ impl FrictionCompensation {
         }
     }
 
-    /// The compensation of three legs all with `motor`. Offline.
+    /// The compensation of three legs all with `motor`, disabled (no leg
+    /// gives an identified friction; set `enabled` to use it). Offline.
     pub fn of_motor(motor: &MotorParams<f32>) -> Self {
         Self::of_legs(motor, &[LegParams::none(); 3])
     }
@@ -155,7 +164,7 @@ impl FrictionCompensation {
 }
 
 impl Default for FrictionCompensation {
-    /// [`FrictionCompensation::of_motor`] of the default motor.
+    /// [`FrictionCompensation::of_motor`] of the default motor (disabled).
     fn default() -> Self {
         Self::of_motor(&MotorParams::default())
     }
@@ -185,6 +194,8 @@ mod tests {
             },
         ];
         let f = FrictionCompensation::of_legs(&motor, &legs);
+        assert!(f.enabled, "a leg gives its friction");
+        assert!(!FrictionCompensation::of_motor(&motor).enabled);
         let n = motor.gear_ratio;
         let c_nm = n * motor.dry_friction_nm;
         let v_per_nm = 1.0 / motor.alpha_nm_per_v();

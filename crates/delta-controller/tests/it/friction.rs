@@ -70,7 +70,10 @@ fn run(
     let (mut plant, _) = PlantSim::at_rest(sim, &x0).unwrap();
     let mut config: Config = lockstep_config();
     config.friction = match compensation {
-        Some(k) => FrictionCompensation::of_motor(&motor_times(k).cast()),
+        Some(k) => FrictionCompensation {
+            enabled: true,
+            ..FrictionCompensation::of_motor(&motor_times(k).cast())
+        },
         None => FrictionCompensation {
             enabled: false,
             ..config.friction

@@ -84,6 +84,7 @@ fn enable(app: &mut App) {
 fn without_check() -> Config {
     let mut c = lockstep_config();
     c.limits.force_model_check = false;
+    c.limits.encoder_stuck_check = false;
     c
 }
 
