@@ -143,12 +143,12 @@ impl FrictionCompensation {
         force_n: &Vector3<f32>,
     ) -> Vector3<f32> {
         let mut u = Vector3::zeros();
+        if !self.enabled || !(force_n.norm_squared() >= self.gate_force_n * self.gate_force_n) {
+            return u;
+        }
         // F · ẋ = (Jᵀ F) · θ̇: the hand's power into the platform.
         let x_dot = cfg.jacobian * theta_dot_rad_per_s;
-        if !self.enabled
-            || !(force_n.norm_squared() >= self.gate_force_n * self.gate_force_n)
-            || !(force_n.dot(&x_dot) > 0.0)
-        {
+        if !(force_n.dot(&x_dot) > 0.0) {
             return u;
         }
         let inv_zone = 1.0 / self.dead_zone_rad_per_s;
