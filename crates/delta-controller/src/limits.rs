@@ -305,12 +305,14 @@ impl Monitor {
                 return Err(FaultKind::SpeedLimit { joint });
             }
         }
-        let v = m.x_dot_m_per_s.norm();
+        let v = delta_core::trig::sqrt_f32(m.x_dot_m_per_s.norm_squared());
         if !(v <= limits.max_platform_speed_m_per_s) {
             return Err(FaultKind::VelocityLimit { speed_m_per_s: v });
         }
         let x = m.configuration.x_m;
-        if !(x.norm() <= limits.workspace_radius_m && x.z >= limits.workspace_min_z_m) {
+        if !(delta_core::trig::sqrt_f32(x.norm_squared()) <= limits.workspace_radius_m
+            && x.z >= limits.workspace_min_z_m)
+        {
             return Err(FaultKind::WorkspaceLimit);
         }
         Ok(())
@@ -330,8 +332,11 @@ impl Monitor {
         Vector3::from_fn(|k, _| {
             let emf = emf_per_rad_s * theta_dot[k];
             // Inputs are finite here (the step's voltages and θ̇ are checked
-            // before); max/min never panic (a NaN would be dropped by them).
-            u_v[k].min(emf + i_r).max(emf - i_r).min(v_max).max(-v_max)
+            // before), so plain comparisons clamp: ARMv7-M has no min/max
+            // instruction and `f32::min`/`max` are libm calls (~12
+            // instructions each, 12 per tick).
+            let current_limited = greater(lesser(u_v[k], emf + i_r), emf - i_r);
+            greater(lesser(current_limited, v_max), -v_max)
         })
     }
 
@@ -382,5 +387,25 @@ impl Monitor {
         } else {
             Ok(())
         }
+    }
+}
+
+/// The lesser of two finite values (a comparison, no libm call).
+#[inline]
+fn lesser(a: f32, b: f32) -> f32 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The greater of two finite values (a comparison, no libm call).
+#[inline]
+fn greater(a: f32, b: f32) -> f32 {
+    if b > a {
+        b
+    } else {
+        a
     }
 }

@@ -393,7 +393,7 @@ pub fn external_force_n(cfg: &Configuration<f32>, tau_nm: &Vector3<f32>) -> Opti
     let mut scaled = Vector3::zeros();
     for i in 0..3 {
         let d = u.row(i).transpose().dot(&cfg.jacobian.column(i));
-        if !(d.abs() >= MIN_LEVER_M * cfg.rod_m(i).norm()) {
+        if !(d.abs() >= MIN_LEVER_M * delta_core::trig::sqrt_f32(cfg.rod_m(i).norm_squared())) {
             return None;
         }
         scaled[i] = tau_nm[i] / d;
