@@ -32,20 +32,21 @@ use crate::Report;
 
 use clap::Args;
 use delta_controller::identify::{Excitation, IdentifyConfig};
-use delta_controller::{App, HomingMode, State};
+use delta_controller::HomingMode;
 use delta_core::kinematics::inverse_kinematics;
 use delta_core::legs::LegParams;
 use delta_core::nalgebra::Vector3;
 use delta_core::LEGS;
-use delta_proto::{Command, IdentPhase, IdentSample};
+use delta_proto::{Command, IdentPhase, IdentSample, StateId};
 use delta_research::identification::{self, Identified, LegParam, Param, Prior, Record};
 use delta_sim::{NoUser, PlantSim, SimConfig};
 use serde_json::json;
 
 use crate::error::{HostError, Result};
 use crate::params::Params;
+use crate::robustness::{Calibration, ParamError};
 use crate::run::device_config;
-use delta_link::LinkError;
+use delta_link::{DeviceLink, InProcess, LinkSpec};
 
 /// `identify` arguments.
 #[derive(Debug, Args)]
@@ -56,6 +57,12 @@ pub struct IdentifyArgs {
     /// Candidate excitation seeds ranked by condition number.
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub candidates: u32,
+    /// Run the identification on the controller behind this link (in
+    /// lockstep with the simulated plant, from power-up and homing):
+    /// in-process, qemu, pty or serial:PATH[@BAUD]. Without it the
+    /// controller runs in process, referenced at the plant's true angles.
+    #[arg(long, value_parser = crate::cli::parse_link)]
+    pub link: Option<LinkSpec>,
 }
 
 /// The simulated device: its configuration (with its as-built physics) and
@@ -176,37 +183,44 @@ pub struct Collected {
 }
 
 /// Runs the identification mode of a controller configured from
-/// `measured` on `plant` with excitation `seed`, in process.
+/// `measured` on `plant` with excitation `seed`, in process (referenced at
+/// the plant's true power-up angles: no homing run).
 pub fn collect(measured: &Params, plant: &Plant, seed: u32) -> Result<Collected> {
     let home = Vector3::from(measured.device_spec().home_m);
-    let (mut sim, _) = PlantSim::at_rest(plant.sim, &home)?;
+    let (sim, _) = PlantSim::at_rest(plant.sim, &home)?;
     let theta0 = sim.truth().theta_rad;
     let mut config = device_config(measured, plant.sim.control_rate_hz);
     config.homing.mode = HomingMode::AssumeAtPower {
         theta_rad: [theta0.x as f32, theta0.y as f32, theta0.z as f32],
     };
-    let mut app = App::new(config).map_err(HostError::Config)?;
-    let refused = |command: Command| {
-        move |e: delta_controller::CommandError| {
-            HostError::Link(LinkError::Refused {
-                command,
-                reason: e.refusal(),
-            })
-        }
-    };
-    app.handle(&Command::Home).map_err(refused(Command::Home))?;
-    let period_us = (1e6 / plant.sim.control_rate_hz).round() as u64;
+    let mut link = InProcess::new(config)?;
+    collect_on(&mut link, sim, seed)
+}
+
+/// Runs the identification mode of the controller behind `link` in
+/// lockstep with the simulated `plant`, from power-up: Home, then
+/// `Command::Identify { seed }` once the device is Idle; collects the
+/// [`IdentSample`]s of the replies (`--link`).
+pub fn collect_link(link: &mut dyn DeviceLink, plant: &Plant, seed: u32) -> Result<Collected> {
+    let sim = PlantSim::power_up(plant.sim)?;
+    collect_on(link, sim, seed)
+}
+
+fn collect_on(link: &mut dyn DeviceLink, mut sim: PlantSim, seed: u32) -> Result<Collected> {
+    link.command(Command::Home)?;
+    let period_us = link.period_us();
     let mut samples = Vec::new();
     let mut first_theta_rad = [0.0; 3];
-    let start = Command::Identify { seed };
-    for k in 0..200_000u64 {
-        let out = app.tick(k * period_us, &sim.sensors());
-        if k == 1 {
-            app.handle(&start).map_err(refused(start))?;
-        }
-        if let Some(s) = app.ident_sample() {
+    let mut started = false;
+    let mut idle_ticks = 0u32;
+    // Homing (≤ 20 s) and the run (≈ 25 s) at 1 kHz fit well inside this.
+    let max_ticks = 120_000_000 / period_us.max(1);
+    for k in 0..max_ticks {
+        let reply = link.tick(k * period_us, &sim.sensors())?;
+        let state = reply.telemetry.state;
+        if let Some(s) = reply.ident {
             if samples.is_empty() {
-                first_theta_rad = out.telemetry.theta_rad.map(f64::from);
+                first_theta_rad = reply.telemetry.theta_rad.map(f64::from);
             }
             samples.push(s);
             if s.phase == IdentPhase::Done {
@@ -216,13 +230,21 @@ pub fn collect(measured: &Params, plant: &Plant, seed: u32) -> Result<Collected>
                 });
             }
         }
-        if let State::Fault(kind) = app.state() {
+        if state == StateId::Fault {
             return Err(HostError::Analysis(format!(
-                "identification run ended in a fault after {} samples: {kind}",
-                samples.len()
+                "identification run ended in a fault after {} samples (fault flags {:#x})",
+                samples.len(),
+                reply.telemetry.fault_flags
             )));
         }
-        sim.step(&out.actuation, &mut NoUser)?;
+        // The second Idle tick: the first one gave the position estimate
+        // the command needs.
+        idle_ticks = if state == StateId::Idle { idle_ticks + 1 } else { 0 };
+        if !started && idle_ticks >= 2 {
+            link.command(Command::Identify { seed })?;
+            started = true;
+        }
+        sim.step(&reply.actuation, &mut NoUser)?;
     }
     Err(HostError::Analysis("the identification run did not end".into()))
 }
@@ -406,10 +428,92 @@ pub fn gravity_check(measured: &Params, plant: &Plant, fit: &Identified) -> [f64
 /// ([`crate::robustness::Calibrate`]): identify device `seed` described by
 /// `plant` with the controller's `controller` parameters (the measured
 /// lengths) and return the controller parameters of the fit.
-pub fn calibrate(controller: &Params, plant: &Params, seed: u64) -> Result<Params> {
+pub fn calibrate(controller: &Params, plant: &Params, seed: u64) -> Result<Calibration> {
+    let measured = measured_lengths(controller, plant);
+    let device = plant_of(plant, seed);
+    let (params, fit, _) = identify_device(&measured, &device, 8)?;
+    Ok(Calibration {
+        params,
+        errors: accuracy(&measured, &device, &fit),
+    })
+}
+
+/// Caliper resolution the simulated builder reads lengths to, m (0.01 mm).
+pub const CALIPER_RESOLUTION_M: f64 = 1e-5;
+
+/// What a builder measures of the device `plant` with calipers: the
+/// controller's file `controller` with each leg's a_1 and a_2 set to the
+/// plant's, rounded to [`CALIPER_RESOLUTION_M`] (step 1 of
+/// docs/bring-up.md). The rest (masses, motors, friction) stays nominal.
+pub fn measured_lengths(controller: &Params, plant: &Params) -> Params {
     let mut measured = controller.clone();
     measured.plant = None;
-    Ok(identify_device(&measured, &plant_of(plant, seed), 8)?.0)
+    let round = |v: f64| (v / CALIPER_RESOLUTION_M).round() * CALIPER_RESOLUTION_M;
+    let truth = plant.model().geometry;
+    let mut legs = measured.leg_params();
+    for (i, leg) in legs.iter_mut().enumerate() {
+        leg.lower_arm_m = Some(round(truth.lower_arm_of(i)));
+        leg.rod_m = Some(round(truth.rod_of(i)));
+    }
+    measured.set_leg_params(legs);
+    measured
+}
+
+/// The fit against the simulated device's truth, per base parameter
+/// ([`ParamError`]) and the gravity-compensation check
+/// ([`gravity_check`], as `legs[i].gravity_voltage`).
+pub fn accuracy(measured: &Params, plant: &Plant, fit: &Identified) -> Vec<ParamError> {
+    let truth: Vec<f64> = Param::all().iter().map(|p| truth_of(plant, *p)).collect();
+    let est: Vec<f64> = fit.params.iter().map(|e| e.value).collect();
+    // What the controller uses is the parameter in volts: ÷ the leg's α
+    // (the platform terms: ÷ the mean α). Independent of the common scale.
+    let alpha = |pi: &[f64], p: Param| match p {
+        Param::Leg(i, _) => pi[Param::Leg(i, LegParam::TorquePerVolt).index()],
+        _ => {
+            (0..LEGS)
+                .map(|i| pi[Param::Leg(i, LegParam::TorquePerVolt).index()])
+                .sum::<f64>()
+                / LEGS as f64
+        }
+    };
+    let mut out: Vec<ParamError> = Param::all()
+        .iter()
+        .map(|&p| {
+            let (e, t) = (est[p.index()], truth[p.index()]);
+            let volts = match p {
+                Param::Leg(_, LegParam::TorquePerVolt) => None,
+                _ => Some(((e / alpha(&est, p)) / (t / alpha(&truth, p)) - 1.0).abs()),
+            };
+            ParamError {
+                name: p.name(),
+                kind: kind_of(p),
+                si: ((e - t) / t).abs(),
+                volts,
+            }
+        })
+        .collect();
+    for (i, g) in gravity_check(measured, plant, fit).iter().enumerate() {
+        out.push(ParamError {
+            name: format!("legs[{i}].gravity_voltage"),
+            kind: "gravity_voltage",
+            si: *g,
+            volts: Some(*g),
+        });
+    }
+    out
+}
+
+/// The group a parameter's error is summarised in.
+fn kind_of(p: Param) -> &'static str {
+    match p {
+        Param::Leg(_, LegParam::JointGravity) => "joint_gravity",
+        Param::Leg(_, LegParam::Coulomb) => "coulomb",
+        Param::Leg(_, LegParam::Viscous) => "viscous",
+        Param::Leg(_, LegParam::TorquePerVolt) => "torque_per_volt",
+        Param::Leg(_, _) => "inertia",
+        Param::PlatformMass => "inertia",
+        Param::PlatformGravity => "platform_gravity",
+    }
 }
 
 /// `host-sim identify`.
@@ -417,6 +521,15 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
     let mut measured = params.clone();
     let simulated = params.plant.is_some();
     let plant_params = measured.plant.take().map_or_else(|| params.clone(), |p| *p);
+    // On the simulator, lengths the measured file leaves out are read off
+    // the simulated device as calipers would (docs/bring-up.md, step 1).
+    let lengths_given = measured
+        .leg_params()
+        .iter()
+        .all(|l| l.lower_arm_m.is_some() && l.rod_m.is_some());
+    if simulated && !lengths_given {
+        measured = measured_lengths(&measured, &plant_params);
+    }
     let measured = &measured;
     if args.out.join("identified.toml").exists() {
         return Err(HostError::input(format!(
@@ -442,7 +555,15 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
     if !json_out {
         eprintln!("identify: excitation seed {seed} (condition number {cond:.1}); running it …");
     }
-    let c = collect(measured, &plant, seed)?;
+    let (c, link_name) = match &args.link {
+        None => (collect(measured, &plant, seed)?, "none (in process)".to_string()),
+        Some(spec) => {
+            let mut link = crate::run::open_link(spec, measured, plant.sim.control_rate_hz)?;
+            let c = collect_link(link.as_mut(), &plant, seed)?;
+            let _ = link.finish()?;
+            (c, link.name())
+        }
+    };
     let (record, tare) = record_of(measured, &c, 1.0 / plant.sim.control_rate_hz)?;
     let fit = identification::identify(&prior_of(measured), &record)
         .map_err(|e| HostError::Analysis(e.to_string()))?;
@@ -464,6 +585,7 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
     let gravity = gravity_check(measured, &plant, &fit);
     let summary = json!({
         "excitation_seed": seed,
+        "link": link_name,
         "gravity_voltage_error_fraction": if simulated { json!(gravity) } else { json!(null) },
         "condition_number": fit.condition_number,
         "candidates": ranked.iter().map(|(s, c)| json!({"seed": s, "condition_number": c})).collect::<Vec<_>>(),
@@ -472,6 +594,7 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
         "torque_rms_nm": fit.torque_rms_nm,
         "tare_counts": tare,
         "params": rows,
+        "measured_lengths_m": measured.leg_params().map(|l| [l.lower_arm_m, l.rod_m]),
     });
     write_new(&args.out.join("identified.toml"), &to_toml(&params))?;
     write_new(
@@ -483,7 +606,19 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
         let _ = writeln!(csv, "{t:.4},{j},{r:.6e}");
     }
     write_new(&args.out.join("residuals.csv"), &csv)?;
-    write_new(&args.out.join("report.md"), &report(&fit, &summary))?;
+    let residuals_png = args.out.join("residuals.png");
+    plot_residuals(&fit, &residuals_png)?;
+    let mut plots = vec!["residuals.png"];
+    if simulated {
+        let truth: Vec<f64> = Param::all().iter().map(|p| truth_of(&plant, *p)).collect();
+        plot_against_truth(&fit, &truth, &args.out.join("params.png"))?;
+        plots.push("params.png");
+    }
+    let mut page = report(&fit, &summary);
+    for p in &plots {
+        let _ = writeln!(page, "\n![{p}]({p})");
+    }
+    write_new(&args.out.join("report.md"), &page)?;
     let text = format!(
         "{}\nwrote {}\n",
         report(&fit, &summary),
@@ -614,4 +749,133 @@ pub fn to_toml(p: &Params) -> String {
         s.push('\n');
     }
     s
+}
+
+/// `residuals.png`: the fit's residual torque against time, one panel per
+/// joint (every 10th row), with its RMS. Offline.
+pub fn plot_residuals(fit: &Identified, path: &Path) -> Result<()> {
+    use plotters::prelude::*;
+    crate::plots::ensure_font();
+    let err = |e: &dyn std::fmt::Display| HostError::Plot {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (1200, 720)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let hi = fit.residuals.iter().map(|(_, _, r)| r.abs()).fold(1e-6, f64::max);
+    let t_max = fit.residuals.iter().map(|(t, _, _)| *t).fold(1e-3, f64::max);
+    let colours = [RGBColor(0, 90, 200), RGBColor(200, 40, 40), RGBColor(20, 150, 60)];
+    for (j, area) in root.split_evenly((3, 1)).iter().enumerate() {
+        let pts: Vec<(f64, f64)> = fit
+            .residuals
+            .iter()
+            .filter(|(_, joint, _)| *joint == j)
+            .step_by(10)
+            .map(|(t, _, r)| (*t, *r))
+            .collect();
+        let rms = (pts.iter().map(|(_, r)| r * r).sum::<f64>() / pts.len().max(1) as f64).sqrt();
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("joint {j}: residual torque, N·m (RMS {rms:.2e})"),
+                ("sans-serif", 18),
+            )
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..t_max, -hi..hi)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("t, s")
+            .draw()
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 1, colours[j].filled())))
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))
+}
+
+/// `params.png`: each identified base parameter over the truth (1 is
+/// exact), with ±2σ, where the truth is known (the simulator). Offline.
+pub fn plot_against_truth(fit: &Identified, truth: &[f64], path: &Path) -> Result<()> {
+    use plotters::prelude::*;
+    crate::plots::ensure_font();
+    let err = |e: &dyn std::fmt::Display| HostError::Plot {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let ratio: Vec<(f64, f64)> = fit
+        .params
+        .iter()
+        .zip(truth)
+        .map(|(e, t)| (e.value / t, 2.0 * e.std / t.abs()))
+        .collect();
+    let (lo, hi) = ratio
+        .iter()
+        .filter(|(r, s)| r.is_finite() && s.is_finite())
+        .fold((0.8f64, 1.2f64), |(lo, hi), (r, s)| {
+            (lo.min(r - s).max(-1.0), hi.max(r + s).min(3.0))
+        });
+    let n = ratio.len();
+    let names: Vec<String> = fit.params.iter().map(|e| e.param.name()).collect();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "identified / true base parameter (bars), ±2σ (lines); green: 0.95-1.05",
+            ("sans-serif", 20),
+        )
+        .margin(10)
+        .x_label_area_size(170)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 0.01 && i >= 0.0 && (i as usize) < names.len() {
+                names[i as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .x_label_style(
+            ("sans-serif", 12)
+                .into_font()
+                .transform(plotters::style::FontTransform::Rotate90),
+        )
+        .draw()
+        .map_err(|e| err(&e))?;
+    let band = RGBColor(20, 150, 60);
+    for y in [0.95, 1.05] {
+        chart
+            .draw_series(LineSeries::new(vec![(-0.5, y), (n as f64 - 0.5, y)], band))
+            .map_err(|e| err(&e))?;
+    }
+    let blue = RGBColor(0, 90, 200);
+    for (i, (r, s)) in ratio.iter().enumerate() {
+        if !r.is_finite() {
+            continue;
+        }
+        let x = i as f64;
+        let r = r.clamp(lo, hi);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x - 0.3, 1.0f64.clamp(lo, hi)), (x + 0.3, r)],
+                blue.mix(0.6).filled(),
+            )))
+            .map_err(|e| err(&e))?;
+        if s.is_finite() {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, (r - s).clamp(lo, hi)), (x, (r + s).clamp(lo, hi))],
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(|e| err(&e))?;
+        }
+    }
+    root.present().map_err(|e| err(&e))
 }

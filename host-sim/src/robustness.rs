@@ -34,7 +34,78 @@ use delta_link::LinkSpec;
 /// `controller` parameters and the lengths a builder measures. Provided by
 /// the identification (`host-sim identify`); `None` in [`run_devices`]
 /// leaves the calibrated rows out and says so.
-pub type Calibrate = dyn Fn(&Params, &Params, u64) -> Result<Params> + Sync;
+pub type Calibrate = dyn Fn(&Params, &Params, u64) -> Result<Calibration> + Sync;
+
+/// What a [`Calibrate`] hook gives for one device.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The controller parameters identified on the device.
+    pub params: Params,
+    /// The identified parameters against the simulated device's truth.
+    pub errors: Vec<ParamError>,
+}
+
+/// One identified parameter against the truth (relative errors).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    /// The parameter (`legs[1].joint_gravity_nm`, …).
+    pub name: String,
+    /// Its group in the summary (`joint_gravity`, `coulomb`, `viscous`,
+    /// `torque_per_volt`, `platform_gravity`, `inertia`, `gravity_voltage`).
+    pub kind: &'static str,
+    /// |identified − true| / |true| in SI units (N·m, …).
+    pub si: f64,
+    /// The same in volts (÷ α, what the controller uses); `None` for α.
+    pub volts: Option<f64>,
+}
+
+/// The identification's accuracy over the devices: per group of
+/// parameters the median, 90th percentile and largest relative error, in
+/// SI and in volts, and how many are within 5 %.
+pub fn identification_json(errors: &[(u64, Vec<ParamError>)]) -> Value {
+    let mut kinds: Vec<&'static str> = Vec::new();
+    for e in errors.iter().flat_map(|(_, v)| v) {
+        if !kinds.contains(&e.kind) {
+            kinds.push(e.kind);
+        }
+    }
+    let stats = |mut v: Vec<f64>| -> Value {
+        if v.is_empty() {
+            return Value::Null;
+        }
+        v.sort_by(f64::total_cmp);
+        let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+        json!({ "median": q(0.5), "p90": q(0.9), "max": q(1.0), "count": v.len(),
+                "within_5_percent": v.iter().filter(|e| **e <= 0.05).count() })
+    };
+    let groups: Vec<Value> = kinds
+        .iter()
+        .map(|k| {
+            let all: Vec<&ParamError> = errors
+                .iter()
+                .flat_map(|(_, v)| v)
+                .filter(|e| e.kind == *k)
+                .collect();
+            let worst = errors
+                .iter()
+                .flat_map(|(s, v)| v.iter().map(move |e| (*s, e)))
+                .filter(|(_, e)| e.kind == *k)
+                .max_by(|a, b| {
+                    a.1.volts
+                        .unwrap_or(a.1.si)
+                        .total_cmp(&b.1.volts.unwrap_or(b.1.si))
+                })
+                .map(|(s, e)| json!({"device_seed": s, "name": e.name}));
+            json!({
+                "kind": k,
+                "si": stats(all.iter().map(|e| e.si).collect()),
+                "volts": stats(all.iter().filter_map(|e| e.volts).collect()),
+                "worst": worst,
+            })
+        })
+        .collect();
+    json!({ "devices": errors.len(), "groups": groups })
+}
 
 /// The goals of the walls scenario on every device (issue 20, "Done when").
 pub const GOAL_PENETRATION_MM: f64 = 2.0;
@@ -153,19 +224,32 @@ pub fn run_device(
 }
 
 /// Runs every (device, strategy, scenario, calibrated) in parallel; rows in
-/// that order (uncalibrated first). `calibrate`: see [`Calibrate`].
-pub fn run_devices(controller: &Params, o: &Options, calibrate: Option<&Calibrate>) -> Result<Vec<Row>> {
+/// that order (uncalibrated first), and each calibrated device's
+/// identification errors. `calibrate`: see [`Calibrate`].
+pub fn run_devices(
+    controller: &Params,
+    o: &Options,
+    calibrate: Option<&Calibrate>,
+) -> Result<(Vec<Row>, Vec<(u64, Vec<ParamError>)>)> {
     // Every input is checked before any run: the devices and the calibrations.
     let plants: Vec<(u64, Params)> = o
         .seeds
         .iter()
         .map(|&s| (s, draw_as_built(controller, s)))
         .collect();
-    let calibrated: Vec<Option<Params>> = match calibrate {
+    let calibrations = AtomicUsize::new(0);
+    let calibrated: Vec<Option<Calibration>> = match calibrate {
         None => vec![None; plants.len()],
         Some(f) => plants
             .par_iter()
-            .map(|(seed, plant)| f(controller, plant, *seed).map(Some))
+            .map(|(seed, plant)| {
+                let c = f(controller, plant, *seed).map(Some);
+                let n = calibrations.fetch_add(1, Ordering::Relaxed) + 1;
+                if o.progress {
+                    eprintln!("robustness: {n}/{} devices identified", plants.len());
+                }
+                c
+            })
             .collect::<Result<_>>()?,
     };
     let mut jobs = Vec::new();
@@ -187,7 +271,7 @@ pub fn run_devices(controller: &Params, o: &Options, calibrate: Option<&Calibrat
     jobs.par_iter()
         .map(|&(i, seed, strategy, scenario, cal)| {
             let ctl = if cal {
-                calibrated[i].as_ref().unwrap_or(controller)
+                calibrated[i].as_ref().map_or(controller, |c| &c.params)
             } else {
                 controller
             };
@@ -198,7 +282,15 @@ pub fn run_devices(controller: &Params, o: &Options, calibrate: Option<&Calibrat
             }
             Ok(Row::of(seed, strategy, scenario, cal, &summary))
         })
-        .collect()
+        .collect::<Result<Vec<Row>>>()
+        .map(|rows| {
+            let errors = plants
+                .iter()
+                .zip(calibrated)
+                .filter_map(|((seed, _), c)| c.map(|c| (*seed, c.errors)))
+                .collect();
+            (rows, errors)
+        })
 }
 
 /// Per (strategy, scenario, calibrated): counts, worst values, medians.
@@ -465,6 +557,48 @@ fn text_table(groups: &Value) -> String {
     s
 }
 
+/// The identification's accuracy as text: per group, median / p90 / max
+/// relative error in SI and in volts, and the count within 5 %.
+pub fn identification_table(ident: &Value) -> String {
+    let mut s = String::new();
+    let Some(groups) = ident["groups"].as_array() else {
+        return s;
+    };
+    if groups.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "identified against the truth on {} devices (relative error: median / p90 / max, within 5 %):",
+        ident["devices"]
+    );
+    for g in groups {
+        let f = |u: &str| {
+            let v = &g[u];
+            if v.is_null() {
+                return "-".to_string();
+            }
+            let p = |k: &str| 100.0 * v[k].as_f64().unwrap_or(f64::NAN);
+            format!(
+                "{:.1} / {:.1} / {:.1} % ({}/{})",
+                p("median"),
+                p("p90"),
+                p("max"),
+                v["within_5_percent"],
+                v["count"]
+            )
+        };
+        let _ = writeln!(
+            s,
+            "  {:<17} SI {:<32} volts {}",
+            g["kind"].as_str().unwrap_or(""),
+            f("si"),
+            f("volts")
+        );
+    }
+    s
+}
+
 /// `host-sim robustness`. `calibrate`: the identification's hook, or
 /// `None` (the calibrated rows are then left out and the report says so).
 pub fn run_with(
@@ -510,7 +644,7 @@ pub fn run_with(
     }
     let started = Instant::now();
     let cpu0 = cpu_time_s();
-    let rows = run_devices(params, &options, calibrate)?;
+    let (rows, ident_errors) = run_devices(params, &options, calibrate)?;
     let wall_s = started.elapsed().as_secs_f64();
     let cpu_s = cpu_time_s() - cpu0;
     let groups = summary_json(&rows);
@@ -556,6 +690,7 @@ pub fn run_with(
             "calibration": calibration,
             "goals": { "max_penetration_mm": GOAL_PENETRATION_MM, "max_saturated_time_fraction": GOAL_SATURATION, "max_force_ripple_n_rms": GOAL_RIPPLE_N },
             "groups": groups,
+            "identification": identification_json(&ident_errors),
             "wall_time_s": wall_s,
             "cpu_time_s": cpu_s,
             "threads": rayon::current_num_threads(),
@@ -567,6 +702,7 @@ pub fn run_with(
     let text = serde_json::to_string_pretty(&json).unwrap_or_default();
     std::fs::write(&path, text + "\n").map_err(|e| HostError::io(&path, e))?;
     let mut table = text_table(&json["summary"]["groups"]);
+    table.push_str(&identification_table(&json["summary"]["identification"]));
     let _ = writeln!(
         table,
         "{} runs in {wall_s:.1} s wall, {cpu_s:.1} s CPU on {} threads; calibration: {}",

@@ -35,8 +35,8 @@ use std::time::{Duration, Instant};
 
 use delta_proto::{
     encode_host, Actuation, BoardId, Command, DecoderStats, DeviceDecoder, DeviceMsg, FaultCode, HapticState,
-    HostMsg, Object, ProtoError, ProtocolVersion, SceneRefusal, SensorFrame, Specs, Telemetry, MAX_FRAME,
-    PROTOCOL_VERSION,
+    HostMsg, IdentSample, Object, ProtoError, ProtocolVersion, SceneRefusal, SensorFrame, Specs, Telemetry,
+    MAX_FRAME, PROTOCOL_VERSION,
 };
 
 use crate::error::LinkError;
@@ -161,6 +161,9 @@ pub struct TickReply {
     pub actuation: Actuation,
     /// The controller's telemetry for this tick.
     pub telemetry: Telemetry,
+    /// The identification sample of this tick (`Some` while the device
+    /// runs its identification mode, `delta_controller::identify`).
+    pub ident: Option<IdentSample>,
 }
 
 /// The host side of a session on the stream `S`. See the module
@@ -581,11 +584,17 @@ impl<S: Transport> Client<S> {
         let msg = HostMsg::Sensors { seq, frame: *frame };
         let time_us = u64::from(seq) * self.period_us;
         let mut actuation = None;
+        let mut ident = None;
         let link = self.name.clone();
         let reply = self.request(&msg, |m| {
             Ok(match *m {
                 DeviceMsg::Actuation { seq: s, actuation: a } if s == seq => {
                     actuation = Some(a);
+                    Reply::Part
+                }
+                // Sent between this tick's actuation and its telemetry.
+                DeviceMsg::Identification(sample) if actuation.is_some() => {
+                    ident = Some(sample);
                     Reply::Part
                 }
                 DeviceMsg::Telemetry(t) if t.time_us == time_us => match actuation {
@@ -597,6 +606,7 @@ impl<S: Transport> Client<S> {
                         Reply::Done(TickReply {
                             actuation: a,
                             telemetry: t,
+                            ident,
                         })
                     }
                     // Its actuation was lost: wait for the repeat.

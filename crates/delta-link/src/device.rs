@@ -229,6 +229,7 @@ impl DeviceLink for InProcess {
         Ok(TickReply {
             actuation: out.actuation,
             telemetry: out.telemetry,
+            ident: self.app.ident_sample(),
         })
     }
 
