@@ -20,10 +20,12 @@
 //!
 //! Outputs under `--out DIR`: `identified.toml` (a `--params` file),
 //! `identification.json` (every parameter with its standard deviation, the
-//! truth when the plant is simulated), `residuals.csv` and `report.md`.
-//! The simulated device is referenced at its true power-up angles (no
-//! homing run): a stop offset's encoder error is not part of what this
-//! command measures.
+//! truth when the plant is simulated), `residuals.csv`, `residuals.png`,
+//! `params.png` (simulated plants: identified over true) and `report.md`.
+//! In process the simulated device is referenced at its true power-up
+//! angles (no homing run): a stop offset's encoder error is not part of
+//! what it measures. With `--link` ([`collect_link`]) the controller
+//! behind the link homes first, from power-up, in lockstep with the plant.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

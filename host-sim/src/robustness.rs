@@ -69,7 +69,9 @@ pub fn identification_json(errors: &[(u64, Vec<ParamError>)]) -> Value {
             kinds.push(e.kind);
         }
     }
-    let stats = |mut v: Vec<f64>| -> Value {
+    // A parameter whose truth is zero has no relative error: left out.
+    let stats = |v: Vec<f64>| -> Value {
+        let mut v: Vec<f64> = v.into_iter().filter(|e| e.is_finite()).collect();
         if v.is_empty() {
             return Value::Null;
         }

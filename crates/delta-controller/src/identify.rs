@@ -67,8 +67,11 @@ pub struct IdentifyConfig {
     /// Fade-in and fade-out of the series, s (1.0).
     pub fade_s: f32,
     /// Half extents of the box around the home position the trajectory
-    /// stays in, m ([0.03, 0.03, 0.02]: inside the workspace sphere and
-    /// clear of the stops for the dissertation's mechanism).
+    /// stays in, m ([0.045, 0.045, 0.035]: inside the workspace sphere and
+    /// clear of the stops for the dissertation's mechanism; the ±30 × ±30 ×
+    /// ±20 mm box before it left the per-leg gravity terms up to 22 % off
+    /// in volts on 20 as-built devices, this one 12 %, a ±60 × ±60 × ±45 mm
+    /// box no better: docs/bring-up.md).
     pub box_half_extents_m: [f32; 3],
     /// Bound of the reference speed, m/s (0.25).
     pub max_speed_m_per_s: f32,
@@ -89,7 +92,7 @@ impl Default for IdentifyConfig {
             excite_s: 20.0,
             fundamental_hz: 0.25,
             fade_s: 1.0,
-            box_half_extents_m: [0.03, 0.03, 0.02],
+            box_half_extents_m: [0.045, 0.045, 0.035],
             max_speed_m_per_s: 0.25,
             max_force_n: 4.0,
             max_voltage_v: 8.0,

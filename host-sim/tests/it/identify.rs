@@ -2,10 +2,16 @@
 //! simulated devices, the fit against the truth, and the controller's
 //! parameter file it writes (issue 20, item 3; docs/bring-up.md).
 
+use delta_link::{Client, ClientOptions};
+use delta_proto::IdentPhase;
+use delta_research::identification::identify;
 use delta_research::identification::{LegParam, Param};
 use host_sim::as_built::draw_as_built;
-use host_sim::identify::{gravity_check, identify_device, plant_of, to_toml, truth_of};
+use host_sim::identify::{
+    collect_link, gravity_check, identify_device, plant_of, prior_of, record_of, to_toml, truth_of,
+};
 use host_sim::params::Params;
+use host_sim::run::device_config;
 
 fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
@@ -60,5 +66,31 @@ fn as_built_devices_friction_in_volts_and_gravity_compensation() {
             g.iter().all(|e| *e < 0.15),
             "device {seed}: gravity compensation off by {g:?}"
         );
+    }
+}
+
+/// `identify --link`: through the protocol client on the device's own
+/// session code (the loopback link), from power-up and homing, the samples
+/// arrive in the lockstep replies and the fit recovers the nominal device.
+#[test]
+fn identification_over_a_link_homes_then_recovers_the_device() {
+    let measured = Params::default();
+    let plant = plant_of(&measured, 0);
+    let session = delta_link::loopback::Loopback::new(device_config(&measured, 1000.0)).unwrap();
+    let mut link = Client::connect(session, ClientOptions::default(), "loopback").unwrap();
+    let c = collect_link(&mut link, &plant, 3).unwrap();
+    let phases: Vec<IdentPhase> = c.samples.iter().map(|s| s.phase).collect();
+    assert_eq!(phases.first(), Some(&IdentPhase::Tare));
+    assert_eq!(phases.last(), Some(&IdentPhase::Done));
+    // One sample per tick, none lost: their tick counters are consecutive.
+    assert!(c.samples.windows(2).all(|w| w[1].tick == w[0].tick + 1));
+    let (record, _) = record_of(&measured, &c, 1e-3).unwrap();
+    let fit = identify(&prior_of(&measured), &record).unwrap();
+    for leg in 0..3 {
+        for p in [LegParam::JointGravity, LegParam::Coulomb] {
+            let e = fit.get(Param::Leg(leg, p));
+            let t = truth_of(&plant, Param::Leg(leg, p));
+            assert!(rel(e.value, t) < 0.05, "leg {leg} {p:?}: {} vs {t}", e.value);
+        }
     }
 }
