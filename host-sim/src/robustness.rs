@@ -59,10 +59,13 @@ pub struct ParamError {
     pub volts: Option<f64>,
 }
 
+/// One device's identification errors: its seed and every parameter's.
+pub type DeviceErrors = (u64, Vec<ParamError>);
+
 /// The identification's accuracy over the devices: per group of
 /// parameters the median, 90th percentile and largest relative error, in
 /// SI and in volts, and how many are within 5 %.
-pub fn identification_json(errors: &[(u64, Vec<ParamError>)]) -> Value {
+pub fn identification_json(errors: &[DeviceErrors]) -> Value {
     let mut kinds: Vec<&'static str> = Vec::new();
     for e in errors.iter().flat_map(|(_, v)| v) {
         if !kinds.contains(&e.kind) {
@@ -232,7 +235,7 @@ pub fn run_devices(
     controller: &Params,
     o: &Options,
     calibrate: Option<&Calibrate>,
-) -> Result<(Vec<Row>, Vec<(u64, Vec<ParamError>)>)> {
+) -> Result<(Vec<Row>, Vec<DeviceErrors>)> {
     // Every input is checked before any run: the devices and the calibrations.
     let plants: Vec<(u64, Params)> = o
         .seeds
