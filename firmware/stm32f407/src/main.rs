@@ -13,6 +13,7 @@
 //! |-------------|--------------------------------|------|-----------------------------------------------------------|
 //! | `usart2`, `rx_dma` | hardware: USART2 idle line / errors, DMA1 stream 5 half/full | 5 | drain the RX ring into the frame decoder; each frame classified (`delta_board_logic::frame`): a valid one restarts the link watchdog, `EmergencyStop` is flagged for the tick at once, the rest → `commands` |
 //! | `tx_dma`    | hardware: DMA1 stream 6 complete | 5  | next chunk of the TX queue to the DMA                    |
+//! | `stall_check` | hardware: SysTick, 1 kHz     | 6    | the tick's stall monitor (`delta_board_logic::stall`): no completed tick over two checks, outputs off (duty 0, MOE off, drivers disabled) until the IWDG resets |
 //! | `tick`      | hardware: TIM7 update, 1 kHz   | 4    | force ADC health, board fault conditions, the local Home button, `Device::poll_tick`, output gate, telemetry hand-off, overrun flag, watchdog feed |
 //! | `usb_fs`    | hardware: OTG_FS               | 3    | USB CDC-ACM: `usb-device` poll, received packets into the USB frame decoder (same path as the UART's), the next 64-byte packet out |
 //! | TIM5 (HAL)  | monotonic interrupt            | 2    | keeps the 64-bit µs clock (`Mono`, TIM5 at 1 MHz)          |
@@ -44,7 +45,9 @@
 //! # Safety design
 //! See the README's "Safety" section: outputs off on panic / HardFault /
 //! NMI / unexpected interrupt then reset ([`safe_state`]); IWDG fed at the
-//! end of every tick ([`watchdog`]); TIM1 break input from the driver fault
+//! end of every tick ([`watchdog`]); a tick that hangs has the outputs
+//! taken off by the SysTick stall monitor within three periods, and is
+//! then reset by the IWDG (the tick no longer feeds it); TIM1 break input from the driver fault
 //! line and the E-stop loop ([`pwm`]); debugger halt freezes TIM1 and the
 //! IWDG; bounded HSE start with the clock security system ([`clocks`]);
 //! homing only on an explicit `Command::Home`: from the host, or from the
@@ -108,6 +111,7 @@ mod app {
     use delta_board_logic::gate::{gate, BRAKE_IN_FAULT};
     use delta_board_logic::interface::{Decimator, HostInterface, Interface};
     use delta_board_logic::monitor::{BoardConditions, Freshness, HeldButton};
+    use delta_board_logic::stall::StallMonitor;
     use delta_controller::session::{Controls, Dispatched, Dispatcher, FaultEvents};
     use delta_controller::{App, CommandError, Config, Device, FaultKind, OverrunDetection, Pending};
     use delta_proto::{
@@ -145,6 +149,12 @@ mod app {
     /// An `EmergencyStop` arrived (set by the RX drain, taken by the tick;
     /// cleared by `commands` when it commits the same command).
     static ESTOP: AtomicBool = AtomicBool::new(false);
+    /// Ticks completed (the tick's last act before the feed), watched by
+    /// `stall_check`.
+    static TICKS_DONE: AtomicU32 = AtomicU32::new(0);
+    /// The stall monitor tripped: the outputs are off, the tick neither
+    /// gates them on again nor feeds the IWDG (which resets the board).
+    static STALLED: AtomicBool = AtomicBool::new(false);
     /// Longest tick so far (poll_tick + hand-off), µs.
     static TICK_MAX_US: AtomicU32 = AtomicU32::new(0);
     /// Local Home presses lost because `commands` was behind.
@@ -440,6 +450,14 @@ mod app {
         if !watchdog.configure(watchdog::RUN) {
             defmt::error!("IWDG did not accept the run timeout");
         }
+        // The stall monitor's clock: SysTick every control period from
+        // the core clock (PM0214 §4.5), started with the tick.
+        let mut syst = core.SYST;
+        syst.set_clock_source(cortex_m::peripheral::syst::SystClkSource::Core);
+        syst.set_reload(clocks.hclk().raw() / TICK_RATE_HZ - 1);
+        syst.clear_current();
+        syst.enable_interrupt();
+        syst.enable_counter();
         let timer = TickTimer::start(dp.TIM7);
         defmt::info!(
             "delta-firmware-stm32f407 {}: tick {} Hz, links: UART {} Bd (DMA, telemetry every {} ticks), USB CDC-ACM {:04x}:{:04x} {} (every {} ticks); homing on a Home command (host, or B1 held {} ms)",
@@ -551,12 +569,15 @@ mod app {
         // The output gate (`delta_board_logic::gate`): in Fault every
         // leg's channel is forced low at once and the drivers brake; MOE
         // comes back only outside Fault.
-        let g = gate(fault.is_some(), t.pwm.outputs_enabled(), BRAKE_IN_FAULT);
-        t.pwm.set_running(g.pwm_running);
-        if g.enable_outputs {
-            t.pwm.enable_outputs();
+        // After a stall the monitor owns the outputs (off) until the reset.
+        if !STALLED.load(Ordering::Acquire) {
+            let g = gate(fault.is_some(), t.pwm.outputs_enabled(), BRAKE_IN_FAULT);
+            t.pwm.set_running(g.pwm_running);
+            if g.enable_outputs {
+                t.pwm.enable_outputs();
+            }
+            t.motor_enable.set_state(g.drivers_enabled.into());
         }
-        t.motor_enable.set_state(g.drivers_enabled.into());
         t.pwm.clear_update();
 
         // A `Fault` message when the controller enters Fault or its fault
@@ -583,7 +604,21 @@ mod app {
         // Overrun: the next period already started (UIF set again). The
         // controller counts it at the next tick.
         t.overran = t.timer.pending();
-        t.watchdog.feed();
+        if !STALLED.load(Ordering::Acquire) {
+            TICKS_DONE.fetch_add(1, Ordering::Release);
+            t.watchdog.feed();
+        }
+    }
+
+    /// The tick's stall monitor (above everything, one check per control
+    /// period): when no tick completed over two checks the outputs go off
+    /// and stay off (checked again every period) until the IWDG resets.
+    #[task(binds = SysTick, priority = 6, local = [monitor: StallMonitor = StallMonitor::new()])]
+    fn stall_check(cx: stall_check::Context) {
+        if cx.local.monitor.check(TICKS_DONE.load(Ordering::Acquire)) {
+            STALLED.store(true, Ordering::Release);
+            safe_state::force_outputs_off();
+        }
     }
 
     fn send_or_count(sender: &mut Sender<'static, DeviceMsg, OUT_CAPACITY>, msg: DeviceMsg) {

@@ -43,12 +43,16 @@ use stm32f4xx_hal::pac;
 ///    came before `init` enabled it.
 ///
 /// Writes to a peripheral whose clock is off are ignored (no bus fault),
-/// so every step is harmless in any state of the MCU.
-fn force_outputs_off() {
+/// so every step is harmless in any state of the MCU. Also called by the
+/// tick's stall monitor (`stall_check`), every period once it tripped.
+pub(crate) fn force_outputs_off() {
     // SAFETY: single volatile register accesses. The handlers calling this
     // never return to the code they interrupted, so a read-modify-write
-    // they interleave with cannot be completed against their writes; the
-    // tick calling it is the owner of these registers.
+    // they interleave with cannot be completed against their writes. The
+    // stall monitor returns, but calls it only once the tick stopped
+    // gating the outputs (`STALLED`); a tick that was inside its gate when
+    // the monitor tripped may set the driver enable once more, which the
+    // next check (one period later) clears again.
     let (tim1, rcc, gpioe) = unsafe { (&*pac::TIM1::ptr(), &*pac::RCC::ptr(), &*pac::GPIOE::ptr()) };
     tim1.bdtr().modify(|_, w| w.moe().clear_bit());
     for n in 0..4 {

@@ -46,6 +46,9 @@ const DWT_CYCCNT: u32 = 0xE000_1004;
 
 const IRQS: usize = 82;
 const HARD_FAULT: u32 = 3;
+const SYSTICK: u32 = 15;
+/// SCB SHPR1-3: the system handlers' priority bytes.
+const SCB_SHPR: std::ops::RangeInclusive<u32> = 0xE000_ED18..=0xE000_ED20;
 /// The unicorn (QEMU) exception number of an exception return.
 const EXCP_EXCEPTION_EXIT: u32 = 8;
 
@@ -119,6 +122,7 @@ struct Nvic {
     active: Vec<u32>,
     vtor: u32,
     hard_fault_pending: bool,
+    systick_pending: bool,
 }
 
 impl Default for Nvic {
@@ -130,6 +134,7 @@ impl Default for Nvic {
             active: Vec::new(),
             vtor: 0,
             hard_fault_pending: false,
+            systick_pending: false,
         }
     }
 }
@@ -444,7 +449,13 @@ fn periph_write(hw: &mut Hw, a: u32, size: usize, v: u64) {
             ppb_write(hw, a, v as u32, size);
             return;
         }
-        ppb_write(hw, word, merge(0, a & 3, size, v), 4);
+        // The priority bytes of the system handlers keep their neighbours.
+        let old = if SCB_SHPR.contains(&word) {
+            hw.periph.read(word)
+        } else {
+            0
+        };
+        ppb_write(hw, word, merge(old, a & 3, size, v), 4);
         return;
     }
     let old = hw.periph.read(word);
@@ -758,6 +769,7 @@ impl Board {
     fn priority(&self, exc: u32) -> i32 {
         match exc {
             HARD_FAULT => -1,
+            SYSTICK => i32::from(self.uc.get_data().periph.systick_priority()),
             e if e >= 16 => i32::from(self.uc.get_data().nvic.priority[(e - 16) as usize]),
             _ => 0,
         }
@@ -788,9 +800,11 @@ impl Board {
             return Some(HARD_FAULT);
         }
         let current = self.execution_priority();
+        let systick = hw.nvic.systick_pending.then(|| (self.priority(SYSTICK), SYSTICK));
         (0..IRQS)
             .filter(|&i| hw.nvic.pending[i] && hw.nvic.enabled[i])
             .map(|i| (self.priority(16 + i as u32), 16 + i as u32))
+            .chain(systick)
             .filter(|&(p, _)| p < current)
             .min()
             .map(|(_, e)| e)
@@ -854,6 +868,9 @@ impl Board {
         if exc == HARD_FAULT {
             hw.nvic.hard_fault_pending = false;
         }
+        if exc == SYSTICK {
+            hw.nvic.systick_pending = false;
+        }
         hw.nvic.active.push(exc);
         self.exceptions[exc as usize] += 1;
         self.set(RegisterARM::PC, vector & !1);
@@ -909,6 +926,7 @@ impl Board {
 
     fn raise(&mut self, ev: Events) {
         let hw = self.uc.get_data_mut();
+        hw.nvic.systick_pending |= ev.systick;
         for i in ev.irqs {
             if let Some(p) = hw.nvic.pending.get_mut(i as usize) {
                 *p = true;

@@ -339,11 +339,24 @@ const TEIF: u32 = 1 << 3;
 const HTIF: u32 = 1 << 4;
 const TCIF: u32 = 1 << 5;
 
+/// SysTick (PM0214 §4.5): control and status, reload, current value.
+const SYST_CSR: u32 = 0xE000_E010;
+const SYST_RVR: u32 = 0xE000_E014;
+const SYST_CVR: u32 = 0xE000_E018;
+/// SCB SHPR3: SysTick's priority in its top byte (PM0214 §4.4.8).
+const SCB_SHPR3: u32 = 0xE000_ED20;
+/// SYST_CSR ENABLE, TICKINT, CLKSOURCE (1: the core clock, 0: HCLK/8).
+const SYST_ENABLE: u32 = 1;
+const SYST_TICKINT: u32 = 1 << 1;
+const SYST_CLKSOURCE: u32 = 1 << 2;
+
 /// The interrupt and reset events of one step.
 #[derive(Debug, Default)]
 pub struct Events {
     /// IRQ lines raised (pending).
     pub irqs: Vec<u32>,
+    /// SysTick counted down to 0 with its interrupt enabled.
+    pub systick: bool,
     /// The IWDG expired: system reset.
     pub watchdog_reset: bool,
 }
@@ -366,6 +379,8 @@ pub struct Peripherals {
     hold_since: Option<u64>,
     /// Cycle each timer's counter was last (re)started and its count then.
     tim_origin: [(u64, u64); 6],
+    /// Timer-clock cycle SysTick last (re)started counting from its reload.
+    systick_origin: u64,
     /// TIM1 updates the firmware has seen (cleared UIF of).
     tim1_seen: u64,
     /// Items of the transfer each DMA stream was started with (DMA1 0-7, DMA2 8-15).
@@ -409,6 +424,7 @@ impl Peripherals {
             held: 0,
             hold_since: None,
             tim_origin: [(0, 0); 6],
+            systick_origin: 0,
             tim1_seen: 0,
             dma_items: [0; 16],
             rx_queue: VecDeque::new(),
@@ -515,6 +531,9 @@ impl Peripherals {
         if a == m.iwdg_sr {
             return 0;
         }
+        if a == SYST_CVR {
+            return self.systick_current();
+        }
         if a == m.otg_grstctl {
             return (v & !f.csrst) | f.ahbidl;
         }
@@ -530,6 +549,19 @@ impl Peripherals {
             let cur = self.read_raw(a);
             let cleared = if v & f.rmvf != 0 { cur & 0x00FF_FFFF } else { cur };
             self.write_raw(a, (cleared & 0xFF00_0000) | (v & 0x00FF_FFFF & !f.rmvf));
+            return;
+        }
+        if a == SYST_CSR {
+            let was = self.read_raw(a);
+            if v & SYST_ENABLE != 0 && was & SYST_ENABLE == 0 {
+                self.systick_origin = self.tnow();
+            }
+            self.write_raw(a, v & (SYST_ENABLE | SYST_TICKINT | SYST_CLKSOURCE));
+            return;
+        }
+        if a == SYST_CVR {
+            // Any write clears the counter: it reloads at the next clock.
+            self.systick_origin = self.tnow();
             return;
         }
         if a == m.rcc_apb1rstr || a == m.rcc_apb2rstr {
@@ -986,6 +1018,34 @@ impl Peripherals {
         targets.into_iter().min().map(|k| c0 + (k - n0) * div + self.held)
     }
 
+    /// SysTick's period in timer-clock cycles when it counts with its
+    /// interrupt enabled.
+    fn systick_period(&self) -> Option<u64> {
+        let csr = self.read_raw(SYST_CSR);
+        if csr & (SYST_ENABLE | SYST_TICKINT) != SYST_ENABLE | SYST_TICKINT {
+            return None;
+        }
+        let div = if csr & SYST_CLKSOURCE != 0 { 1 } else { 8 };
+        Some((u64::from(self.read_raw(SYST_RVR) & 0x00FF_FFFF) + 1) * div)
+    }
+
+    /// SYST_CVR: counting down from the reload since the origin.
+    fn systick_current(&self) -> u32 {
+        let csr = self.read_raw(SYST_CSR);
+        if csr & SYST_ENABLE == 0 {
+            return 0;
+        }
+        let div = if csr & SYST_CLKSOURCE != 0 { 1 } else { 8 };
+        let n = u64::from(self.read_raw(SYST_RVR) & 0x00FF_FFFF) + 1;
+        let counted = (self.tnow().saturating_sub(self.systick_origin) / div) % n;
+        (n - 1 - counted) as u32
+    }
+
+    /// SysTick's priority byte (SHPR3's top byte, 4 implemented bits).
+    pub fn systick_priority(&self) -> u8 {
+        ((self.read_raw(SCB_SHPR3) >> 24) as u8) & 0xF0
+    }
+
     /// The next cycle anything happens on its own.
     pub fn next_event(&self) -> Option<u64> {
         let uart = [self.next_tx, self.next_rx, self.idle_due]
@@ -1002,6 +1062,13 @@ impl Peripherals {
         let mut next = uart.into_iter().chain(scans).min();
         for t in [Tim::T5 as usize, Tim::T7 as usize] {
             next = next.into_iter().chain(self.tim_next(t)).min();
+        }
+        if let Some(p) = self.systick_period() {
+            let k = self.tnow().saturating_sub(self.systick_origin) / p + 1;
+            next = next
+                .into_iter()
+                .chain([self.systick_origin + k * p + self.held])
+                .min();
         }
         if let Some((last, _)) = self.iwdg {
             next = next
@@ -1161,6 +1228,14 @@ impl Peripherals {
         }
         for t in [Tim::T5 as usize, Tim::T7 as usize] {
             self.tim_flags(t, from - self.held, to - self.held, &mut ev);
+        }
+        if let Some(p) = self.systick_period() {
+            let o = self.systick_origin;
+            let (a, b) = (
+                (from - self.held).saturating_sub(o) / p,
+                (to - self.held).saturating_sub(o) / p,
+            );
+            ev.systick |= b > a;
         }
         // The break input: BIF set, MOE cleared by the hardware (RM0090
         // §17.3.12).

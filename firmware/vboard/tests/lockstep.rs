@@ -121,33 +121,48 @@ fn booted(steps: u32) -> (Lockstep, delta_sim::PlantSim) {
     (ls, plant)
 }
 
-/// A tick that never returns (`board-hang`), in lockstep: the IWDG resets
-/// the board within its window (the run timeout is 20 ms: reset by the
-/// 22nd step), and after the reset the drivers are off. Until the reset
-/// the outputs keep what the last completed tick set (the image has no
-/// gate outside the tick): the steps with the drivers still enabled are
-/// counted and printed, not asserted away.
+/// A tick that never returns (`board-hang`), in lockstep: the tick's stall
+/// monitor (SysTick, `delta_board_logic::stall`) takes the outputs off
+/// (duty 0, MOE off, drivers disabled) within three steps, they stay off
+/// while the tick hangs, and the IWDG resets the board within its window
+/// (the run timeout is 20 ms: reset by the 22nd step).
 #[test]
-fn a_hung_tick_in_lockstep_is_reset_by_the_iwdg_within_its_window() {
+fn a_hung_tick_in_lockstep_has_its_outputs_off_and_is_reset_by_the_iwdg_within_its_window() {
     let (mut ls, mut plant) = booted(20);
+    let before = ls.step(&plant.sensors(), &[]).expect("runs");
+    assert!(
+        before.drivers_enabled && before.moe,
+        "outputs on before: {before:?}"
+    );
     ls.inject(1);
-    let mut on_while_hung = 0;
+    let mut off_from = None;
     let mut reset_at = None;
     for k in 1..=30u32 {
         let s = ls.step(&plant.sensors(), &[]).expect("runs");
         plant.step(&s.actuation, &mut NoUser).expect("plant");
+        let off = !s.drivers_enabled && !s.moe && s.actuation.duty == [0; 3];
         if s.reset {
             reset_at = Some(k);
             assert!(!s.drivers_enabled, "drivers off after the reset: {s:?}");
+            let out = ls.board.outputs_at_reset.expect("outputs at the reset");
+            assert!(
+                out.compare == [0; 3] && !out.moe && !out.drivers_enabled,
+                "outputs off at the reset: {out:?}"
+            );
             break;
         }
-        if s.drivers_enabled {
-            on_while_hung += 1;
+        match off_from {
+            None if off => off_from = Some(k),
+            Some(from) => assert!(
+                off,
+                "step {k}: outputs back on after going off in step {from}: {s:?}"
+            ),
+            None => {}
         }
     }
-    println!(
-        "hung tick: IWDG reset in step {reset_at:?}; drivers enabled in {on_while_hung} hung steps before it"
-    );
+    println!("hung tick: outputs off from step {off_from:?}, IWDG reset in step {reset_at:?}");
+    let from = off_from.expect("the stall monitor took the outputs off");
+    assert!(from <= 3, "outputs off only in step {from}");
     let at = reset_at.expect("the IWDG reset the board");
     assert!((19..=22).contains(&at), "reset in step {at}");
 }

@@ -21,6 +21,7 @@
 //! * [`monitor`]: data staleness, button debouncing, the board's own fault
 //!   conditions and the controller's fault kind of each.
 //! * [`crash`]: the record a fault handler leaves for the next boot.
+//! * [`stall`]: the tick's stall monitor (outputs off when no tick completes).
 //! * [`bounded_wait`]: every wait for hardware has a bound.
 //!
 //! Register-level facts are cited from the STM32F405/407 reference manual
@@ -43,6 +44,7 @@ pub mod interface;
 pub mod iwdg;
 pub mod monitor;
 pub mod rx_ring;
+pub mod stall;
 pub mod timing;
 pub mod tx_queue;
 pub mod usb_tx;
