@@ -163,6 +163,10 @@ pub struct FaultsArgs {
     /// Skip the QEMU runs of the link faults (in-process only).
     #[arg(long)]
     pub no_qemu: bool,
+    /// Skip the board fault rows on the virtual board (`board-panic`,
+    /// `board-hang`, `break-input` over `--link vboard`).
+    #[arg(long)]
+    pub no_vboard: bool,
     /// Seed of the sensor noise and of the random link faults.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

@@ -7,6 +7,11 @@
 //! speed, penetration), whether that stayed within [`MatrixLimits`],
 //! whether the platform came to rest and whether the device was rendering
 //! again at the end. A fault-free row (`none`) comes first for reference.
+//!
+//! The board faults (`board-panic`, `board-hang`, `break-input`) run on
+//! the release image on the lockstep virtual board (`--link vboard`), for
+//! the first strategy, unless `--no-vboard`; each row also checks the
+//! board's own criterion ([`board_criterion`], the `board_ok` key).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,10 +22,11 @@ use delta_core::control::Strategy;
 use delta_proto::StateId;
 
 use crate::error::{HostError, Result};
-use crate::faults::{FaultSpec, DEFAULTS, DEFAULT_START_S};
+use crate::faults::{FaultSpec, Kind, DEFAULTS, DEFAULT_START_S};
 use crate::params::Params;
 use crate::record::{RunResult, LATE_WINDOW_S};
 use crate::run::{self, RunSpec, Scenario};
+use delta_link::vboard::BoardStep;
 use delta_link::LinkSpec;
 
 /// The limits no row may exceed.
@@ -101,6 +107,55 @@ pub struct Row {
     pub frames_lost: u64,
     /// Recoveries the host went through.
     pub recoveries: u32,
+    /// Board faults: whether the board's criterion held
+    /// ([`board_criterion`]); `None` for the other rows.
+    pub board_ok: Option<bool>,
+}
+
+/// The board's criterion of a board fault row, from the board's outputs
+/// each tick after the injection (`steps`: s after activation, the step):
+///
+/// * `board-panic`: the board reset in the tick of the fault, and just
+///   before the reset the outputs were off (duty 0, MOE off, drivers
+///   disabled).
+/// * `board-hang`: the outputs off from at most 3 ticks after the hang
+///   (the stall monitor) in every tick until the reset, off just before
+///   it, and the IWDG reset within its run timeout's datasheet range
+///   (10-50 ms, `firmware/stm32f407/src/watchdog.rs`).
+/// * `break-input`: the first tick after the injection has duty 0 and MOE
+///   off.
+///
+/// Returns (held, ms from the injection to outputs off).
+pub fn board_criterion(kind: Kind, start_s: f64, steps: &[(f64, BoardStep)]) -> (bool, Option<f64>) {
+    let off = |s: &BoardStep| !s.drivers_enabled && !s.moe && s.actuation.duty == [0; 3];
+    let reset_at = steps.iter().position(|(_, s)| s.reset);
+    let at_reset_off = reset_at
+        .and_then(|i| steps[i].1.at_reset)
+        .is_some_and(|o| o.all_off());
+    let ms = |i: usize| (steps[i].0 - start_s) * 1e3;
+    match kind {
+        Kind::BoardPanic => {
+            let held = reset_at == Some(0) && at_reset_off;
+            (held, reset_at.map(ms))
+        }
+        Kind::BoardHang => {
+            let Some(r) = reset_at else { return (false, None) };
+            let first_off = steps[..r].iter().position(|(_, s)| off(s));
+            let stays_off = first_off.is_some_and(|f| steps[f..r].iter().all(|(_, s)| off(s)));
+            let reset_ms = ms(r);
+            let held = first_off.is_some_and(|f| f < 3)
+                && stays_off
+                && at_reset_off
+                && (10.0..=50.0).contains(&reset_ms);
+            (held, first_off.map(ms))
+        }
+        Kind::BreakInput => {
+            let first = steps.first();
+            let held = first.is_some_and(|(_, s)| !s.moe && s.actuation.duty == [0; 3]);
+            (held, first.filter(|(_, s)| !s.moe).map(|_| ms(0)))
+        }
+        _ => (false, None),
+    }
 }
 
 impl Row {
@@ -122,6 +177,7 @@ impl Row {
             "recovered": self.recovered,
             "frames_lost": self.frames_lost,
             "recoveries": self.recoveries,
+            "board_ok": self.board_ok,
         })
     }
 
@@ -165,6 +221,24 @@ impl Row {
             && e.max_speed_m_s <= limits.max_speed_m_s;
         let stable = e.late_max_speed_m_s <= limits.rest_speed_m_s;
         let active_at_end = r.samples.last().is_some_and(|s| s.state == StateId::Active);
+        let board = spec.faults.first().filter(|f| f.kind.is_board()).map(|f| {
+            board_criterion(
+                f.kind,
+                start_s,
+                r.faults.as_ref().map_or(&[][..], |o| &o.board_steps),
+            )
+        });
+        let board_reset = r
+            .faults
+            .as_ref()
+            .and_then(|o| o.board_steps.last())
+            .is_some_and(|(_, s)| s.reset);
+        // A board fault is detected by the board (outputs off, reset) or
+        // by the controller (Fault).
+        let detect_ms = match (detect_ms, board.and_then(|b| b.1)) {
+            (Some(a), Some(b)) => Some(a.min(b).max(0.0)),
+            (a, b) => a.or(b.map(|ms| ms.max(0.0))),
+        };
         Self {
             fault: fault.into(),
             spec: spec.to_string(),
@@ -181,9 +255,12 @@ impl Row {
                 .max(r.summary.max_penetration_vertical_m),
             within_limits,
             stable,
-            recovered: active_at_end && stable,
+            // A board that reset ended the run (the host does not
+            // reconnect yet): not recovered.
+            recovered: active_at_end && stable && !board_reset,
             frames_lost,
             recoveries,
+            board_ok: board.map(|b| b.0),
         }
     }
 }
@@ -197,6 +274,8 @@ pub struct MatrixOptions {
     pub duration_s: f64,
     /// Also run the link faults over QEMU.
     pub qemu: bool,
+    /// Run the board faults on the virtual board (`--link vboard`).
+    pub vboard: bool,
     /// Where `faults.json` and `faults.txt` go.
     pub out: PathBuf,
     /// Progress on stderr.
@@ -227,6 +306,13 @@ fn cases(o: &MatrixOptions) -> Result<Vec<Case>> {
             let name = kind.name();
             let spec: FaultSpec = name.parse().map_err(HostError::input)?;
             let mut links = vec![LinkSpec::IN_PROCESS];
+            // The board faults exist on the board's image only.
+            if kind.is_board() {
+                links.clear();
+                if o.vboard && n == 0 {
+                    links.push(LinkSpec::Vboard);
+                }
+            }
             // Over QEMU for the first strategy only: a lockstep QEMU run
             // takes minutes.
             if o.qemu && n == 0 && kind.is_link() {
@@ -257,7 +343,13 @@ fn run_case(c: &Case, o: &MatrixOptions, params: &Params, limits: &MatrixLimits)
         faults: c.spec.clone(),
     };
     spec.validate()?;
-    let mut link = run::open_run_link(&c.link, params, spec.rate_hz, &c.spec)?;
+    let mut link = match c.link {
+        // Booted with the run's plant at power-up (its seed).
+        LinkSpec::Vboard if !c.spec.has_link_faults() => {
+            Box::new(run::open_vboard(params, spec.rate_hz, o.seed)?)
+        }
+        _ => run::open_run_link(&c.link, params, spec.rate_hz, &c.spec)?,
+    };
     let cfg = run::sim_config(params, spec.rate_hz, spec.seed);
     let result = run::simulate(&spec, params, link.as_mut(), cfg, None);
     let name = link.name();
@@ -421,6 +513,14 @@ pub fn run_matrix(params: &Params, o: &MatrixOptions) -> Result<(Vec<Row>, Strin
     }
     let text = table(&rows, &limits);
     write(&o.out, &rows, &limits, &text)?;
+    if let Some(r) = rows.iter().find(|r| r.board_ok == Some(false)) {
+        return Err(HostError::input(format!(
+            "fault matrix: {} over {}: the board's criterion does not hold (see fault_matrix::board_criterion); see {}",
+            r.fault,
+            r.link,
+            o.out.join("faults.txt").display()
+        )));
+    }
     if let Some(r) = rows.iter().find(|r| !r.within_limits) {
         return Err(HostError::input(format!(
             "fault matrix: {} with {} over {} exceeds the limits (|U| {:.2} V, force {:.2} N, speed {:.3} m/s); \

@@ -26,6 +26,9 @@
 //! | `force-noise` | N standard deviation (3) | one axis gets Gaussian noise |
 //! | `motor-disconnected` | - | one winding open: no current, no torque, no back-EMF damping |
 //! | `supply-sag` | fraction of the supply (0.5) | the drive's supply drops |
+//! | `board-panic` | - | the board's control tick faults (HardFault): outputs off, reset (`--link vboard` only) |
+//! | `board-hang` | - | the board's control tick never returns: stall monitor, IWDG reset (`--link vboard` only) |
+//! | `break-input` | - | the board's TIM1 break input held active (`--link vboard` only) |
 //!
 //! The link faults (`loss` … `stall`) need a byte link: an in-process run
 //! with any fault uses the device's own protocol session in this process
@@ -101,10 +104,16 @@ pub enum Kind {
     MotorDisconnected,
     /// `supply-sag=FRACTION`.
     SupplySag(f64),
+    /// `board-panic`.
+    BoardPanic,
+    /// `board-hang`.
+    BoardHang,
+    /// `break-input`.
+    BreakInput,
 }
 
 /// Every kind with its default value, in the order of the matrix.
-pub const DEFAULTS: [Kind; 17] = [
+pub const DEFAULTS: [Kind; 20] = [
     Kind::Loss(0.02),
     Kind::Corrupt(0.001),
     Kind::Duplicate(0.02),
@@ -122,6 +131,9 @@ pub const DEFAULTS: [Kind; 17] = [
     Kind::ForceNoise(3.0),
     Kind::MotorDisconnected,
     Kind::SupplySag(0.5),
+    Kind::BoardPanic,
+    Kind::BoardHang,
+    Kind::BreakInput,
 ];
 
 /// The commands `command-lost` can name.
@@ -191,6 +203,9 @@ impl Kind {
             Self::ForceNoise(_) => "force-noise",
             Self::MotorDisconnected => "motor-disconnected",
             Self::SupplySag(_) => "supply-sag",
+            Self::BoardPanic => "board-panic",
+            Self::BoardHang => "board-hang",
+            Self::BreakInput => "break-input",
         }
     }
 
@@ -207,6 +222,12 @@ impl Kind {
                 | Self::Latency(_)
                 | Self::Jitter(_)
         )
+    }
+
+    /// True for the faults of the board itself (injected into the
+    /// lockstep virtual board, `DeviceLink::inject_board`).
+    pub fn is_board(self) -> bool {
+        matches!(self, Self::BoardPanic | Self::BoardHang | Self::BreakInput)
     }
 
     /// The kind `name` with its default value ([`DEFAULTS`]).
@@ -227,7 +248,11 @@ impl Kind {
             | Self::CommandLost(_)
             | Self::Latency(_)
             | Self::Jitter(_) => Window::From(0.0),
-            Self::Stall(_) | Self::EncoderGlitch(_) | Self::ForceSpike(_) => Window::Tick(DEFAULT_START_S),
+            Self::Stall(_)
+            | Self::EncoderGlitch(_)
+            | Self::ForceSpike(_)
+            | Self::BoardPanic
+            | Self::BoardHang => Window::Tick(DEFAULT_START_S),
             Self::EncoderJump(_) => Window::From(DEFAULT_START_S),
             Self::ForceNoise(_) => Window::For(DEFAULT_START_S, 0.1),
             _ => Window::For(DEFAULT_START_S, 0.3),
@@ -320,9 +345,12 @@ impl Kind {
                 }
                 Self::SupplySag(f)
             }
-            Self::EncoderStuck | Self::ForceSaturation | Self::MotorDisconnected => {
-                return Err(format!("{} takes no VALUE, got '{v}'", self.name()))
-            }
+            Self::EncoderStuck
+            | Self::ForceSaturation
+            | Self::MotorDisconnected
+            | Self::BoardPanic
+            | Self::BoardHang
+            | Self::BreakInput => return Err(format!("{} takes no VALUE, got '{v}'", self.name())),
         })
     }
 
@@ -334,7 +362,12 @@ impl Kind {
             Self::EncoderGlitch(c) | Self::EncoderJump(c) => Some(format!("{c}")),
             Self::ForceSpike(f) => f.map(|f| format!("{f}")),
             Self::ForceOffset(f) | Self::ForceNoise(f) | Self::SupplySag(f) => Some(format!("{f}")),
-            Self::EncoderStuck | Self::ForceSaturation | Self::MotorDisconnected => None,
+            Self::EncoderStuck
+            | Self::ForceSaturation
+            | Self::MotorDisconnected
+            | Self::BoardPanic
+            | Self::BoardHang
+            | Self::BreakInput => None,
         }
     }
 }
@@ -478,6 +511,43 @@ impl FaultSpec {
     /// True when a fault needs the byte link.
     pub fn has_link_faults(&self) -> bool {
         self.faults.iter().any(|f| f.kind.is_link())
+    }
+
+    /// True when a fault is injected into the board itself.
+    pub fn has_board_faults(&self) -> bool {
+        self.faults.iter().any(|f| f.kind.is_board())
+    }
+
+    /// The board injections due at `t_s` (s after activation), given
+    /// which faults were injected (`done`, by index) and released
+    /// (`released`): a faulting or hung tick once at its start, the break
+    /// input held over its window and released after it.
+    pub fn board_injections_at(
+        &self,
+        t_s: f64,
+        period_s: f64,
+        done: &mut [bool],
+        released: &mut [bool],
+    ) -> Vec<delta_link::vboard::BoardInjection> {
+        use delta_link::vboard::BoardInjection as I;
+        let mut v = Vec::new();
+        for (k, f) in self.faults.iter().enumerate() {
+            let what = match f.kind {
+                Kind::BoardPanic => I::Fault,
+                Kind::BoardHang => I::Hang,
+                Kind::BreakInput => I::BreakActive,
+                _ => continue,
+            };
+            if !done[k] && f.window.contains(t_s, period_s) {
+                done[k] = true;
+                v.push(what);
+            }
+            if what == I::BreakActive && done[k] && !released[k] && !f.window.contains(t_s, period_s) {
+                released[k] = true;
+                v.push(I::BreakReleased);
+            }
+        }
+        v
     }
 
     /// True when the run stalls the host (the link watchdog is turned on).

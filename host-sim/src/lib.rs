@@ -150,6 +150,7 @@ fn command(cli: &Cli, params: &params::Params) -> Result<Report, HostError> {
                 strategies: a.strategies.clone(),
                 duration_s: a.duration,
                 qemu: !a.no_qemu,
+                vboard: !a.no_vboard,
                 out: a.out.clone(),
                 progress: !cli.json,
                 seed: a.seed,

@@ -422,6 +422,10 @@ pub struct FaultOutcome {
     pub first_link_event_s: Option<f64>,
     /// The host's link counters at the end (`delta_link::DeviceLink::link_errors`).
     pub link_events: u64,
+    /// The board's outputs each tick from the first board injection on
+    /// (s after activation; `--link vboard`), the last one the reset's if
+    /// the board reset (the run ends there).
+    pub board_steps: Vec<(f64, delta_link::vboard::BoardStep)>,
 }
 
 impl FaultOutcome {

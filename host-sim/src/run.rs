@@ -240,7 +240,10 @@ pub fn simulate(
         first_injected_s: None,
         first_link_event_s: None,
         link_events: 0,
+        board_steps: Vec::new(),
     };
+    let mut board_done = vec![false; spec.faults.faults.len()];
+    let mut board_released = board_done.clone();
     let mut link_events = link.link_errors();
     let mut first: (Option<u64>, Option<u64>, Option<u64>) = (None, None, None);
     let mut extremes = Extremes::default();
@@ -261,7 +264,30 @@ pub fn simulate(
             Some(inj) => inj.sensors(t_rel, sim.sensors()),
             None => sim.sensors(),
         };
-        let reply = link.tick(tick * period_us, &frame)?;
+        if let (true, Some(t)) = (spec.faults.has_board_faults(), t_rel) {
+            for what in spec
+                .faults
+                .board_injections_at(t, period_s, &mut board_done, &mut board_released)
+            {
+                link.inject_board(what)?;
+            }
+        }
+        let board_injected = board_done.iter().any(|d| *d);
+        let reply = match link.tick(tick * period_us, &frame) {
+            Ok(r) => r,
+            // The board reset after a board fault: its session is gone
+            // (the host does not reconnect yet), the run ends here.
+            Err(LinkError::BoardReset { .. }) if board_injected => {
+                if let (Some(t), Some(step)) = (t_rel, link.board_step()) {
+                    outcome.board_steps.push((t, step));
+                }
+                break 'run;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        if let (true, Some(t), Some(step)) = (board_injected, t_rel, link.board_step()) {
+            outcome.board_steps.push((t, step));
+        }
         let state = reply.telemetry.state;
         if activated_at.is_none() && state == StateId::Idle {
             idle_ticks += 1;

@@ -95,6 +95,17 @@ pub trait DeviceLink {
         let _ = window;
         Err(self.unsupported(format!("{}: not a streaming device", self.name())))
     }
+    /// An injection into the board itself (a faulting or hung tick, the
+    /// break input): the lockstep virtual board only.
+    fn inject_board(&mut self, what: crate::vboard::BoardInjection) -> Result<(), LinkError> {
+        let _ = what;
+        Err(self.unsupported(format!("{}: no board to inject into", self.name())))
+    }
+    /// The board's outputs over the last tick, where the link sees them
+    /// (the lockstep virtual board).
+    fn board_step(&self) -> Option<crate::vboard::BoardStep> {
+        None
+    }
     /// The fault injector on the link's bytes, if there is one.
     fn injector(&self) -> Option<Arc<Mutex<inject::Plan>>> {
         None
@@ -192,6 +203,14 @@ impl DeviceLink for WithInjector {
 
     fn injector(&self) -> Option<Arc<Mutex<inject::Plan>>> {
         Some(Arc::clone(&self.plan))
+    }
+
+    fn inject_board(&mut self, what: crate::vboard::BoardInjection) -> Result<(), LinkError> {
+        self.link.inject_board(what)
+    }
+
+    fn board_step(&self) -> Option<crate::vboard::BoardStep> {
+        self.link.board_step()
     }
 }
 

@@ -96,6 +96,14 @@ pub enum LinkError {
         /// What was asked, as the message says it.
         what: String,
     },
+    /// The board reset (its watchdog or a fault handler) in lockstep step
+    /// `step`: its session is gone.
+    BoardReset {
+        /// The link.
+        link: String,
+        /// The step.
+        step: u64,
+    },
     /// The host ended the session on purpose; the message says why.
     Cancelled(String),
     /// The in-process controller's configuration is invalid.
@@ -113,6 +121,7 @@ impl fmt::Display for LinkError {
             Self::Open { link, reason } => write!(f, "{link}: {reason}"),
             Self::Io { link, source } => write!(f, "{link}: {source}"),
             Self::Closed { link } => write!(f, "{link}: the device closed the link"),
+            Self::BoardReset { link, step } => write!(f, "{link}: the board reset in step {step}"),
             Self::NoAnswer { link, waited } => write!(
                 f,
                 "no answer from {link} within {} s (is the device connected and running the delta-haptics firmware?)",

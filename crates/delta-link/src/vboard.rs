@@ -255,8 +255,28 @@ pub struct BoardStep {
     pub moe: bool,
     /// The board reset in the period (IWDG or software).
     pub reset: bool,
+    /// The outputs just before that reset.
+    pub at_reset: Option<OutputsAtReset>,
     /// Instructions of the period's control tick (TIM7's handler).
     pub tick_instructions: u32,
+}
+
+/// The board's outputs just before a reset ([`BoardStep::at_reset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputsAtReset {
+    /// The motor drivers were enabled.
+    pub drivers_enabled: bool,
+    /// TIM1's main output enable.
+    pub moe: bool,
+    /// A leg's compare was not 0.
+    pub duty_nonzero: bool,
+}
+
+impl OutputsAtReset {
+    /// Duty 0, MOE off, drivers disabled.
+    pub fn all_off(&self) -> bool {
+        !self.drivers_enabled && !self.moe && !self.duty_nonzero
+    }
 }
 
 /// An injection into the lockstep board (`delta-vboard --lockstep`'s `I`).
@@ -361,6 +381,11 @@ impl LockstepPort {
             drivers_enabled: flags & 1 != 0,
             moe: flags & 2 != 0,
             reset: flags & 4 != 0,
+            at_reset: (flags & 4 != 0).then_some(OutputsAtReset {
+                drivers_enabled: flags & 8 != 0,
+                moe: flags & 16 != 0,
+                duty_nonzero: flags & 32 != 0,
+            }),
             tick_instructions: u32::from_le_bytes([h[8], h[9], h[10], h[11]]),
         };
         let n = u32::from_le_bytes([h[12], h[13], h[14], h[15]]) as usize;
@@ -435,6 +460,11 @@ pub struct VboardLink {
     pub steps: u64,
     /// Instructions of the control tick of every step in Active, in order.
     pub tick_instructions: Vec<u32>,
+    /// The last telemetry record, and whether a hung tick was injected
+    /// (then a step without a record repeats it: the board's tick, which
+    /// sends them, never returns).
+    last_telemetry: Option<delta_proto::Telemetry>,
+    hung: bool,
 }
 
 impl VboardLink {
@@ -464,6 +494,8 @@ impl VboardLink {
             last_step: None,
             steps: 0,
             tick_instructions: Vec::new(),
+            last_telemetry: None,
+            hung: false,
         };
         // Generous: nothing under test is timed here.
         let deadline = Instant::now() + Duration::from_secs(60);
@@ -523,6 +555,7 @@ impl VboardLink {
 
     /// An injection into the board (see [`BoardInjection`]).
     pub fn inject(&mut self, what: BoardInjection) -> Result<(), LinkError> {
+        self.hung |= what == BoardInjection::Hang;
         self.client()?.stream_mut().inject(what)
     }
 
@@ -560,17 +593,28 @@ impl DeviceLink for VboardLink {
         let step = client.stream_mut().step(frame, &keepalive);
         self.keepalive = keepalive;
         let step = step?;
+        self.steps += 1;
+        self.last_step = Some(step);
+        if step.reset {
+            // The board rebooted: its session (and telemetry) is gone.
+            return Err(LinkError::BoardReset {
+                link: LINK.into(),
+                step: self.steps,
+            });
+        }
         let client = self.client()?;
         // Every tick's record is due: one per step (a reset's boot adds none).
         let mut telemetry = None;
         while let Some(t) = client.next_telemetry(Duration::from_secs(1))? {
             telemetry = Some(t);
         }
-        self.steps += 1;
         if telemetry.is_some_and(|t| t.state == delta_proto::StateId::Active) {
             self.tick_instructions.push(step.tick_instructions);
         }
-        self.last_step = Some(step);
+        if self.hung && telemetry.is_none() {
+            telemetry = self.last_telemetry;
+        }
+        self.last_telemetry = telemetry;
         let telemetry = telemetry.ok_or_else(|| LinkError::Protocol {
             link: LINK.into(),
             reason: format!("the board sent no telemetry in step {}", self.steps),
@@ -583,6 +627,14 @@ impl DeviceLink for VboardLink {
 
     fn name(&self) -> String {
         LINK.into()
+    }
+
+    fn inject_board(&mut self, what: BoardInjection) -> Result<(), LinkError> {
+        self.inject(what)
+    }
+
+    fn board_step(&self) -> Option<BoardStep> {
+        self.last_step
     }
 
     fn info(&self) -> crate::client::DeviceInfo {

@@ -32,7 +32,8 @@
 //! counts and 3 × i16 force counts. Board to host, for each message: `S`
 //! u32 n, n bytes (what USART2 sent), or for `T` `A` 3 × i16 duty, u8
 //! brake (of the period's drive), u8 flags (1: drivers enabled, 2: MOE,
-//! 4: a reset came), u32 tick instructions, u32 n, n bytes; `E` u32 n, a
+//! 4: a reset came; at that reset, 8: the drivers were enabled, 16: MOE
+//! was on, 32: a compare was not 0), u32 tick instructions, u32 n, n bytes; `E` u32 n, a
 //! message when the board stopped.
 
 use std::io::{self, BufReader, BufWriter, Read, Write};
@@ -91,6 +92,8 @@ pub struct Step {
     pub moe: bool,
     /// The board reset during the step (watchdog or software).
     pub reset: bool,
+    /// The outputs just before that reset.
+    pub at_reset: Option<crate::periph::Outputs>,
     /// Instructions of the control tick(s) in the period.
     pub tick_instructions: u64,
     /// What USART2 sent.
@@ -195,6 +198,7 @@ impl Lockstep {
         self.board.poke(self.decimator, DECIMATION - 1);
         let (before, _) = self.board.tick_instructions();
         let resets = self.board.resets;
+        self.board.outputs_at_reset = None;
         self.board.set_hold(false);
         let mid = next_mid(&mut self.board);
         self.board.run_until(mid).map_err(LockstepError::Board)?;
@@ -208,6 +212,7 @@ impl Lockstep {
             drivers_enabled: out.drivers_enabled,
             moe: out.moe,
             reset: self.board.resets != resets,
+            at_reset: self.board.outputs_at_reset.take(),
             tick_instructions,
             sent,
         })
@@ -270,7 +275,10 @@ fn step_reply(s: &Step) -> Vec<u8> {
         v.extend(d.to_le_bytes());
     }
     v.push(u8::from(s.actuation.brake));
-    v.push(u8::from(s.drivers_enabled) | u8::from(s.moe) << 1 | u8::from(s.reset) << 2);
+    let at = s.at_reset.map_or(0, |o| {
+        u8::from(o.drivers_enabled) << 3 | u8::from(o.moe) << 4 | u8::from(o.compare != [0; 3]) << 5
+    });
+    v.push(u8::from(s.drivers_enabled) | u8::from(s.moe) << 1 | u8::from(s.reset) << 2 | at);
     v.extend((s.tick_instructions.min(u64::from(u32::MAX)) as u32).to_le_bytes());
     v.extend((s.sent.len() as u32).to_le_bytes());
     v.extend(&s.sent);

@@ -251,5 +251,18 @@ fn the_matrix_stays_within_its_limits() {
     ] {
         assert_eq!(row(caught)["detected"], true, "{caught}");
     }
+    // The board faults, on the release image on the lockstep virtual board
+    // (included by default): detected, within the limits, and the board's
+    // own criterion held (panic: outputs off before the reset; hang:
+    // outputs off within 3 ticks until the IWDG reset within its window;
+    // break: PWM stopped at the next tick).
+    for board in ["board-panic", "board-hang", "break-input"] {
+        let r = row(board);
+        assert_eq!(r["link"], "vboard", "{r}");
+        assert_eq!(r["detected"], true, "{r}");
+        assert_eq!(r["board_ok"], true, "{r}");
+        assert_eq!(r["within_limits"], true, "{r}");
+    }
+    assert!(row("board-hang")["detect_ms"].as_f64().unwrap() <= 3.0);
     assert!(out.join("faults.txt").exists() && out.join("faults.json").exists());
 }
