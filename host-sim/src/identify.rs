@@ -232,6 +232,12 @@ fn collect_on(link: &mut dyn DeviceLink, mut sim: PlantSim, seed: u32) -> Result
                 });
             }
         }
+        if state == StateId::Identifying && reply.ident.is_none() {
+            return Err(HostError::Analysis(format!(
+                "the link {} delivers no identification samples (its device is identifying)",
+                link.name()
+            )));
+        }
         if state == StateId::Fault {
             return Err(HostError::Analysis(format!(
                 "identification run ended in a fault after {} samples (fault flags {:#x})",

@@ -622,6 +622,10 @@ impl DeviceLink for VboardLink {
         Ok(TickReply {
             actuation: step.actuation,
             telemetry,
+            // The image's identification samples are not carried by the
+            // lockstep wire: `host-sim identify --link vboard` is refused
+            // at the first identifying tick without one.
+            ident: None,
         })
     }
 
