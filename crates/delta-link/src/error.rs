@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use delta_controller::ConfigError;
 use delta_proto::{Command, ProtocolVersion, Refusal};
-use delta_sim::SimError;
+use delta_sim::{PlantFileError, SimError};
 
 /// Why a link to a device failed.
 #[derive(Debug)]
@@ -102,6 +102,9 @@ pub enum LinkError {
     Config(ConfigError),
     /// The plant simulator (on the host, lockstep) failed.
     Simulation(SimError),
+    /// The host's plant could not be loaded (`DELTA_HAPTICS_PLANT`: the
+    /// value, the file or a key of it is invalid).
+    Plant(PlantFileError),
     /// A thread of the link (the emulated board's) could not start or
     /// panicked.
     Thread(String),
@@ -149,6 +152,7 @@ impl fmt::Display for LinkError {
             Self::Unsupported { what, .. } => f.write_str(what),
             Self::Config(e) => e.fmt(f),
             Self::Simulation(e) => e.fmt(f),
+            Self::Plant(e) => e.fmt(f),
             Self::Thread(m) | Self::Cancelled(m) => f.write_str(m),
         }
     }
@@ -160,6 +164,7 @@ impl std::error::Error for LinkError {
             Self::Io { source, .. } => Some(source),
             Self::Config(e) => Some(e),
             Self::Simulation(e) => Some(e),
+            Self::Plant(e) => Some(e),
             _ => None,
         }
     }
@@ -174,5 +179,11 @@ impl From<ConfigError> for LinkError {
 impl From<SimError> for LinkError {
     fn from(e: SimError) -> Self {
         Self::Simulation(e)
+    }
+}
+
+impl From<PlantFileError> for LinkError {
+    fn from(e: PlantFileError) -> Self {
+        Self::Plant(e)
     }
 }

@@ -11,6 +11,9 @@
 //!   from the same [`delta_proto::DeviceSpec`] as the controller's, so the
 //!   plant's counts, ADC scale, PWM, supply and stops are the device's) and
 //!   [`Truth`]; the sensors are read as a [`delta_proto::SensorFrame`];
+//! * [`plant_file`]: the plant of a file or drawn from the build
+//!   tolerances ([`PlantParams`], [`PlantSource`], the host API's
+//!   [`PLANT_ENV`] variable);
 //! * [`users`]: the [`User`] trait, the scripted push of section 7.1
 //!   (Gráfico 1), a mass-spring-damper hand model tracking a moving set point,
 //!   and the circular-XY-with-Z-strokes path of the experiments of section 9.1.
@@ -22,6 +25,7 @@
 //! no dependency update can change the noise sequence of a recorded run.
 
 pub mod as_built;
+pub mod plant_file;
 pub mod plant_sim;
 pub mod users;
 
@@ -30,6 +34,7 @@ use std::fmt;
 use delta_core::dynamics::DynamicsError;
 
 pub use as_built::{AsBuilt, DrawnDevice, GearPlay, Tolerances, WindingHeating};
+pub use plant_file::{plant_from_env, PlantFileError, PlantParams, PlantSource, PLANT_ENV};
 pub use plant_sim::{NoiseSource, PlantFaults, PlantSim, SimConfig, StopContact, Truth, DEFAULT_MAX_STEP_S};
 pub use users::{
     CircleWithStrokes, FromActivation, HandModel, HandParams, NoUser, ScriptedPush, SetPointPath, User,
