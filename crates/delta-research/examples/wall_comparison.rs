@@ -3,11 +3,11 @@
 //! growing latency; the largest stable stiffness of each and what the user
 //! feels there. Deterministic (lockstep simulation).
 //!
-//! `cargo run --release -p delta-api --example wall_comparison`
+//! `cargo run --release -p delta-research --example wall_comparison`
 
-use delta_api::wall_study::{max_stable, Rendering};
+use delta_research::wall_study::{max_stable, Rendering};
 
-fn main() -> Result<(), delta_api::ApiError> {
+fn main() -> Result<(), delta_research::wall_study::WallStudyError> {
     let ks = [
         250.0, 500.0, 1000.0, 2000.0, 4000.0, 8000.0, 12_000.0, 16_000.0, 24_000.0, 32_000.0, 48_000.0,
         64_000.0,

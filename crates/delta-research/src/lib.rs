@@ -19,12 +19,20 @@
 //!   excitation ranking by condition number);
 //! * [`serial_chain`]: serial-chain kinematics and dynamics (the course
 //!   notes' Newton-Euler, the BRAHMA thumb) used to cross-check the Delta
-//!   model.
+//!   model;
+//! * the analyses of the closed loop: [`poles`] (closed-loop poles of the
+//!   position and force loops, section 7.2-7.3), [`stability`] (the
+//!   largest stable wall stiffness against the loop rate, with the
+//!   passivity bounds), [`wall_study`] (a wall rendered on the device, as a
+//!   local model and host-side over a link), [`signal`] (the ripple
+//!   metric's high-pass filter); [`closed_loop`] holds what the two
+//!   closed-loop studies share.
 //!
 //! Everything runs in parallel with rayon and allocates freely: none of it
 //! belongs in the control tick.
 #![warn(missing_docs)]
 
+pub mod closed_loop;
 pub mod design;
 pub mod evaluate;
 pub mod grid;
@@ -34,6 +42,10 @@ pub mod linalg;
 pub mod noise;
 pub mod optimise;
 pub mod pareto;
+pub mod poles;
 pub mod serial_chain;
+pub mod signal;
+pub mod stability;
 pub mod synthesis;
+pub mod wall_study;
 pub mod workspace;

@@ -19,6 +19,11 @@
 //! it did not fault, its last 500 ms oscillate less than [`STABLE_P2P_M`]
 //! or 10 % of the penetration (a slow settle at a soft wall is not an
 //! instability), and not more than the 500 ms before (not growing).
+//!
+//! Behind the example `wall_comparison` (`cargo run --release -p
+//! delta-research --example wall_comparison`, table in
+//! docs/applications.md); it needs no device API (the controller app and
+//! the plant run here in lockstep).
 
 use std::collections::VecDeque;
 
@@ -28,11 +33,11 @@ use delta_core::environment::WallScene;
 use delta_core::kinematics::inverse_kinematics;
 use delta_core::nalgebra::Vector3;
 use delta_core::scene::{Material, Object, Shape};
-use delta_link::LinkError;
-use delta_proto::{Command, SensorFrame, StateId, Strategy};
+use delta_proto::{SensorFrame, StateId, Strategy};
 use delta_sim::{PlantSim, ScriptedPush, SimConfig};
 
-use crate::error::ApiError;
+pub use crate::closed_loop::LoopError as WallStudyError;
+use crate::closed_loop::{enable, LoopError};
 
 /// Ticks of one run (1 kHz: 2 s).
 pub const RUN_TICKS: usize = 2000;
@@ -113,11 +118,13 @@ impl WallRun {
 
 /// Runs one wall of stiffness `k` (N/m) and damping `b` (N·s/m) against a
 /// user pushing with `push_n` (N) down, rendered as `rendering`.
-pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<WallRun, ApiError> {
+pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<WallRun, LoopError> {
     if !(k.is_finite() && k >= 0.0 && b.is_finite() && b >= 0.0 && push_n.is_finite()) {
-        return Err(ApiError::Input(format!(
-            "wall study: K {k}, B {b}, push {push_n}"
-        )));
+        return Err(LoopError::Input {
+            stiffness_n_per_m: k,
+            damping_n_s_per_m: b,
+            push_n,
+        });
     }
     let home = [0.0f64, 0.0, 0.091];
     let wall_z = home[2] - WALL_BELOW_M;
@@ -136,13 +143,11 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
         theta_rad: [q.x, q.y, q.z],
     };
     config.homing.home_on_boot = true;
-    let mut app = App::new(config).map_err(LinkError::from)?;
-    let (mut plant, _) =
-        PlantSim::at_rest(SimConfig::default(), &Vector3::from(home)).map_err(LinkError::from)?;
+    let mut app = App::new(config)?;
+    let (mut plant, _) = PlantSim::at_rest(SimConfig::default(), &Vector3::from(home))?;
     let boot = app.tick(0, &SensorFrame::default());
     if boot.telemetry.state != StateId::Idle {
-        return Err(ApiError::Fault {
-            during: "the wall study's start",
+        return Err(LoopError::Boot {
             fault_flags: boot.telemetry.fault_flags,
         });
     }
@@ -166,7 +171,7 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
         Rendering::LocalModel { .. } => {
             app.scene_object(1, 0, floor)
                 .and_then(|()| app.commit_scene(1, 1))
-                .map_err(|reason| ApiError::SceneRefused {
+                .map_err(|reason| LoopError::SceneRefused {
                     generation: 1,
                     reason,
                 })?;
@@ -174,15 +179,7 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
         }
         Rendering::HostSide { .. } => Strategy::ForceCommand,
     };
-    let refused = |command: Command| {
-        move |e: delta_controller::CommandError| ApiError::Refused {
-            command,
-            reason: e.refusal(),
-        }
-    };
-    app.handle(&Command::SelectStrategy(strategy))
-        .map_err(refused(Command::SelectStrategy(strategy)))?;
-    app.handle(&Command::Enable).map_err(refused(Command::Enable))?;
+    enable(&mut app, strategy)?;
     // Host side: the states on their way up, the commands on their way down.
     let mut up: VecDeque<(usize, [f32; 3], [f32; 3])> = VecDeque::new();
     let mut down: VecDeque<(usize, u32, [f32; 3])> = VecDeque::new();
@@ -195,7 +192,7 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
                 generation += 1;
                 app.scene_object(generation, 0, floor)
                     .and_then(|()| app.commit_scene(generation, 1))
-                    .map_err(|reason| ApiError::SceneRefused { generation, reason })?;
+                    .map_err(|reason| LoopError::SceneRefused { generation, reason })?;
             }
             Rendering::HostSide { .. } => {
                 while down.front().is_some_and(|(at, _, _)| *at <= tick) {
@@ -226,7 +223,7 @@ pub fn run_wall(rendering: Rendering, k: f64, b: f64, push_n: f64) -> Result<Wal
                 }
             }
         }
-        plant.step(&out.actuation, &mut user).map_err(LinkError::from)?;
+        plant.step(&out.actuation, &mut user)?;
         z.push(plant.truth().x_m.z);
     }
     let p2p = |w: &[f64]| {
@@ -264,7 +261,7 @@ pub fn max_stable(
     stiffnesses_n_per_m: &[f64],
     damping_n_s_per_m: f64,
     push_n: f64,
-) -> Result<(Option<WallRun>, Vec<WallRun>), ApiError> {
+) -> Result<(Option<WallRun>, Vec<WallRun>), LoopError> {
     let mut best = None;
     let mut runs = Vec::new();
     for &k in stiffnesses_n_per_m {

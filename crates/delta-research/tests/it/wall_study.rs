@@ -5,7 +5,7 @@
 //! UART). Deterministic lockstep runs; the full sweep is the example
 //! `wall_comparison` (table in docs/applications.md).
 
-use delta_api::wall_study::{max_stable, run_wall, Rendering};
+use delta_research::wall_study::{max_stable, run_wall, Rendering};
 
 const B: f64 = 2.0;
 const PUSH: f64 = 1.0;
