@@ -45,7 +45,6 @@
 pub mod device;
 pub mod error;
 pub mod open;
-pub mod wall_study;
 
 pub use delta_link::{Clocked, LinkError, LinkInfo, LinkSpec, SimUser, TickOut};
 pub use delta_proto::{HapticState, Material, Object, Shape, Specs};

@@ -5,19 +5,39 @@
 //! QEMU firmware on a pty, streaming for a free-running board or the
 //! emulator). The simulated plant is the same `delta_sim::PlantSim`
 //! everywhere, powered up with the arms on their upper stops (the device
-//! must home).
+//! must home): the nominal device, or the as-built plant the environment
+//! variable `DELTA_HAPTICS_PLANT` names ([`plant`]: `FILE.toml`, a plant
+//! file, or `as-built:SEED`, a device drawn from the build tolerances; see
+//! docs/as-built.md). The controller stays the nominal one.
 
 use delta_controller::session::pil_config;
 use delta_link::serial::{self, SerialSpec};
 use delta_link::{
     power_up_plant, ClientOptions, Clocked, InProcess, LinkError, LinkSpec, SimUser, SpecError,
 };
-use delta_sim::NoUser;
+use delta_sim::{NoUser, PlantParams, PlantSim};
 
 use crate::error::ApiError;
 
 /// The rate of the simulated device and of the plant on the host, Hz.
 const SIM_RATE_HZ: f64 = 1000.0;
+
+/// The host's plant of a lockstep device at power-up: `plant`'s simulator
+/// (`None`: the nominal device) at 1 kHz, noise seed 1.
+pub fn power_up(plant: Option<&PlantParams>) -> Result<PlantSim, ApiError> {
+    let sim = match plant {
+        Some(p) => PlantSim::power_up(p.sim_config(SIM_RATE_HZ, 1)),
+        None => power_up_plant(SIM_RATE_HZ, 1),
+    };
+    Ok(sim.map_err(LinkError::from)?)
+}
+
+/// The plant `DELTA_HAPTICS_PLANT` names (`delta_sim::PLANT_ENV`; unset
+/// or empty: `None`, the nominal device). An invalid value or file is a
+/// one-line [`LinkError::Plant`].
+pub fn plant() -> Result<Option<PlantParams>, ApiError> {
+    Ok(delta_sim::plant_from_env().map_err(LinkError::from)?)
+}
 
 /// Opens the device named by `spec` (`sim`, `sim:hand`, `qemu`,
 /// `vboard`, `serial:PATH[@BAUD]`; `in-process` is `sim`).
@@ -65,19 +85,20 @@ fn checked(device: Clocked) -> Result<Clocked, ApiError> {
 }
 
 /// The controller app in this process (the device the QEMU firmware runs,
-/// `pil_config`, at 1 kHz) with the plant and `user` on the handle.
+/// `pil_config`, at 1 kHz) with the plant ([`plant`]) and `user` on the
+/// handle.
 pub fn sim(user: SimUser) -> Result<Clocked, ApiError> {
     let device = InProcess::new(pil_config())?;
-    let plant = power_up_plant(SIM_RATE_HZ, 1).map_err(LinkError::from)?;
+    let plant = power_up(plant()?.as_ref())?;
     let user = user.user().map_err(LinkError::from)?;
     checked(Clocked::lockstep(Box::new(device), "sim", plant, user))
 }
 
 /// Starts QEMU with the firmware (built first when missing or stale), in
-/// lockstep with the plant on the host.
+/// lockstep with the plant ([`plant`]) on the host.
 pub fn qemu() -> Result<Clocked, ApiError> {
+    let plant = power_up(plant()?.as_ref())?;
     let link = delta_link::qemu::QemuLink::start(&delta_link::qemu::QemuOptions::default())?;
-    let plant = power_up_plant(SIM_RATE_HZ, 1).map_err(LinkError::from)?;
     checked(Clocked::lockstep(Box::new(link), "qemu", plant, Box::new(NoUser)))
 }
 
@@ -90,8 +111,8 @@ pub fn vboard() -> Result<Clocked, ApiError> {
 }
 
 /// Opens the serial port and the session: the clocking the device's board
-/// calls for (lockstep for QEMU on a pty, streaming for a free-running
-/// board or the emulator).
+/// calls for (lockstep for QEMU on a pty with the plant [`plant`] on the
+/// host, streaming for a free-running board or the emulator).
 pub fn serial(spec: &SerialSpec) -> Result<Clocked, ApiError> {
     let options = ClientOptions {
         reply_timeout: std::time::Duration::from_secs(2),
@@ -102,7 +123,7 @@ pub fn serial(spec: &SerialSpec) -> Result<Clocked, ApiError> {
     let device = if client.info().board.is_free_running() {
         Clocked::streaming(Box::new(client), &name)
     } else {
-        let plant = power_up_plant(SIM_RATE_HZ, 1).map_err(LinkError::from)?;
+        let plant = power_up(plant()?.as_ref())?;
         Clocked::lockstep(Box::new(client), &name, plant, Box::new(NoUser))
     };
     checked(device)
@@ -111,6 +132,53 @@ pub fn serial(spec: &SerialSpec) -> Result<Clocked, ApiError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use delta_proto::Command;
+
+    /// The estimated positions of `DELTA_HAPTICS_PLANT=value`'s simulated
+    /// device homing from power-up, one a tick for 1500 ticks.
+    fn homing_positions(value: Option<&str>) -> Vec<[f32; 3]> {
+        match value {
+            Some(v) => std::env::set_var(delta_sim::PLANT_ENV, v),
+            None => std::env::remove_var(delta_sim::PLANT_ENV),
+        }
+        let mut dev = open("sim").unwrap();
+        dev.command(Command::Home).unwrap();
+        (0..1500).map(|_| dev.tick().unwrap().telemetry.x_m).collect()
+    }
+
+    /// The only test of this binary that sets the variable (and the only
+    /// one that opens a device): no other test sees it.
+    #[test]
+    fn the_plant_variable_changes_the_simulated_device() {
+        let nominal = homing_positions(None);
+        assert_eq!(nominal, homing_positions(Some("")), "empty: the nominal device");
+        assert_eq!(nominal, homing_positions(None), "the simulator is deterministic");
+        let as_built = homing_positions(Some("as-built:3"));
+        let largest_m = nominal
+            .iter()
+            .zip(&as_built)
+            .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(
+            largest_m > 1e-4,
+            "as-built 3 reads like the nominal device ({largest_m} m)"
+        );
+        let file = std::env::temp_dir().join(format!("delta-api-plant-{}.toml", std::process::id()));
+        std::fs::write(&file, "[[legs]]\nlower_arm_m = 0.066\n[[legs]]\n[[legs]]\n").unwrap();
+        let from_file = homing_positions(Some(file.to_str().unwrap()));
+        assert_ne!(nominal, from_file, "a longer arm on leg 1 reads differently");
+        for bad in ["as-built:x", "/no/such/plant.toml"] {
+            std::env::set_var(delta_sim::PLANT_ENV, bad);
+            let e = open("sim").map(|_| ()).unwrap_err().to_string();
+            assert!(e.contains(bad) && !e.contains('\n'), "{bad}: {e}");
+        }
+        std::fs::write(&file, "[[legs]]\nrod = 0.1\n[[legs]]\n[[legs]]\n").unwrap();
+        std::env::set_var(delta_sim::PLANT_ENV, &file);
+        let e = open("sim").map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains("rod") && e.contains("line 2"), "{e}");
+        std::env::remove_var(delta_sim::PLANT_ENV);
+        let _ = std::fs::remove_file(&file);
+    }
 
     #[test]
     fn specs_parse() {

@@ -1,9 +1,8 @@
 //! delta-api's integration tests, one binary (one link): the API against
 //! the real-time simulator (`sim`), against the firmware in QEMU and the
-//! emulated board (`devices`), and the wall rendered on the device, as a
-//! local model and host-side (`wall`); `common` holds their helpers.
+//! emulated board (`devices`), and the simulated device with an as-built
+//! plant (`DELTA_HAPTICS_PLANT`, in `sim`); `common` holds their helpers.
 
 mod common;
 mod devices;
 mod sim;
-mod wall;
