@@ -3,63 +3,31 @@
 //! the plant file leaves out takes the controller's `--params` value, then
 //! the default) and `--as-built SEED` (a device drawn from the documented
 //! build tolerances, [`delta_sim::Tolerances`], around the `--plant` device
-//! or the controller's model). See `docs/as-built.md`.
+//! or the controller's model). The plant's schema, its simulator and the
+//! draw are `delta_sim::plant_file`'s (the host API reads the same plants
+//! from `DELTA_HAPTICS_PLANT`); here the plant file is read over the
+//! `--params` file. See `docs/as-built.md`.
 
 use std::path::Path;
 
-use delta_sim::{AsBuilt, SimConfig, Tolerances, WindingHeating};
-use serde::Deserialize;
+pub use delta_sim::plant_file::AsBuiltTable;
+use delta_sim::{AsBuilt, SimConfig};
 
 use crate::error::{HostError, Result};
 use crate::params::Params;
 
-/// `[as_built]`: what a plant has that the nominal model lacks (the
-/// per-leg motors, backlash and stop offsets are in `[[legs]]`).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AsBuiltTable {
-    /// Winding heating (R rises with the I²R losses through the I²t
-    /// network, [`delta_sim::WindingHeating`] defaults); false: R constant.
-    pub winding_heating: bool,
-    /// Force-sensor gain per axis (1).
-    pub force_gain: [f64; 3],
-    /// Force-sensor offset per axis after the tare, N (0).
-    pub force_offset_n: [f64; 3],
-}
-
-impl Default for AsBuiltTable {
-    fn default() -> Self {
-        Self {
-            winding_heating: false,
-            force_gain: [1.0; 3],
-            force_offset_n: [0.0; 3],
-        }
-    }
-}
-
 /// The plant physics of `params`: its `[[legs]]` (motors, backlash, stops)
-/// and its `[as_built]` table.
+/// and its `[as_built]` table ([`delta_sim::PlantParams::as_built`]).
 pub fn as_built_of(params: &Params) -> AsBuilt {
-    let t = &params.as_built;
-    AsBuilt {
-        legs: params.leg_params(),
-        heating: t.winding_heating.then(WindingHeating::default),
-        force_gain: t.force_gain,
-        force_offset_n: t.force_offset_n,
-    }
+    params.plant_params().as_built()
 }
 
 /// The simulator of the device `plant` describes (its spec, mechanism,
-/// sensor and as-built physics) at `rate_hz` with noise seed `seed`.
-/// Without `[[legs]]` or `[as_built]` this is the nominal simulator, the
-/// same as before they existed.
+/// sensor and as-built physics) at `rate_hz` with noise seed `seed`
+/// ([`delta_sim::PlantParams::sim_config`]). Without `[[legs]]` or
+/// `[as_built]` this is the nominal simulator.
 pub fn sim_config_of(plant: &Params, rate_hz: f64, seed: u64) -> SimConfig {
-    SimConfig {
-        control_rate_hz: rate_hz,
-        seed,
-        as_built: as_built_of(plant),
-        ..SimConfig::from_spec(plant.device_spec(), plant.model(), plant.sensor)
-    }
+    plant.plant_params().sim_config(rate_hz, seed)
 }
 
 /// Merges TOML `over` into `base`: tables key by key, anything else
@@ -110,20 +78,15 @@ fn plant_from_file(plant: &Path, controller: Option<&Path>) -> Result<Params> {
     Params::from_toml(&text).map_err(|reason| parse_error(plant, format!("merged with --params: {reason}")))
 }
 
-/// Device `seed` drawn from the default [`Tolerances`] around `nominal`:
-/// per-leg lengths, masses, motors, friction, backlash and stops, the
-/// platform mass, winding heating on, force-sensor gain and offset.
+/// Device `seed` drawn from the default build tolerances around
+/// `nominal` ([`delta_sim::PlantParams::draw_as_built`]: per-leg lengths,
+/// masses, motors, friction, backlash and stops, the platform mass, winding
+/// heating on, force-sensor gain and offset); its `[control]` and
+/// `[design]` are `nominal`'s.
 pub fn draw_as_built(nominal: &Params, seed: u64) -> Params {
-    let d = Tolerances::default().draw(seed, &nominal.model(), &nominal.motor);
     let mut p = nominal.clone();
     p.plant = None;
-    p.inertia.platform_mass_kg = d.model.inertia.platform_mass_kg;
-    p.set_leg_params(d.as_built.legs);
-    p.as_built = AsBuiltTable {
-        winding_heating: true,
-        force_gain: d.as_built.force_gain,
-        force_offset_n: d.as_built.force_offset_n,
-    };
+    p.set_plant_params(nominal.plant_params().draw_as_built(seed));
     p
 }
 

@@ -361,14 +361,16 @@ fn bounds(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 /// Writes the Pareto PNG: four trade-off panels; grey all feasible swept
 /// designs, blue the five-objective front, a black line the two-objective
 /// front of the panel, red the dissertation's design.
-fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) -> Result<(), HostError> {
+fn plot(
+    path: &Path,
+    s: &ParetoSweep,
+    dissertation: &Metrics,
+    ev: &Evaluator,
+) -> Result<(), crate::plots::PlotError> {
     crate::plots::ensure_font();
-    let err = |e: &dyn std::fmt::Display| HostError::Plot {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
+    let err = crate::plots::PlotError::at(path);
     let root = BitMapBackend::new(path, (1400, 1100)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(80);
     let r = ev.config.required_workspace_radius_m * 1e3;
     let grey = RGBColor(170, 170, 170);
@@ -383,7 +385,7 @@ fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) ->
         &("sans-serif", 22).into_text_style(&top),
         (20, 12),
     )
-    .map_err(|e| err(&e))?;
+    .map_err(err)?;
     let legend = ("sans-serif", 17).into_text_style(&top);
     let mut x = 30;
     for (text, colour, triangle) in [
@@ -393,21 +395,20 @@ fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) ->
     ] {
         if triangle {
             top.draw(&TriangleMarker::new((x, 56), 9, colour.filled()))
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
         } else {
-            top.draw(&Circle::new((x, 56), 5, colour.filled()))
-                .map_err(|e| err(&e))?;
+            top.draw(&Circle::new((x, 56), 5, colour.filled())).map_err(err)?;
         }
-        top.draw_text(text, &legend, (x + 14, 47)).map_err(|e| err(&e))?;
+        top.draw_text(text, &legend, (x + 14, 47)).map_err(err)?;
         x += 24 + 9 * text.len() as i32;
     }
     top.draw(&PathElement::new(
         vec![(x, 56), (x + 26, 56)],
         BLACK.stroke_width(2),
     ))
-    .map_err(|e| err(&e))?;
+    .map_err(err)?;
     top.draw_text("two-objective front of the panel", &legend, (x + 34, 47))
-        .map_err(|e| err(&e))?;
+        .map_err(err)?;
     for (area, (xo, yo)) in body.split_evenly((2, 2)).iter().zip(PANELS) {
         let pts: Vec<(f64, f64, bool)> = s
             .designs
@@ -423,7 +424,7 @@ fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) ->
             .x_label_area_size(44)
             .y_label_area_size(90)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc(label(xo))
@@ -432,21 +433,21 @@ fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) ->
             .x_label_formatter(&|v| tick(*v))
             .y_label_formatter(&|v| tick(*v))
             .draw()
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         chart
             .draw_series(
                 pts.iter()
                     .filter(|p| !p.2)
                     .map(|p| Circle::new((p.0, p.1), 3, grey.filled())),
             )
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         chart
             .draw_series(
                 pts.iter()
                     .filter(|p| p.2)
                     .map(|p| Circle::new((p.0, p.1), 4, blue.filled())),
             )
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         // The two-objective front of this panel, as a line.
         let sign = |o: Objective| if o.maximised() { 1.0 } else { -1.0 };
         let sc: Vec<Vec<f64>> = pts.iter().map(|p| vec![sign(xo) * p.0, sign(yo) * p.1]).collect();
@@ -459,12 +460,12 @@ fn plot(path: &Path, s: &ParetoSweep, dissertation: &Metrics, ev: &Evaluator) ->
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
             .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         if let Some((dx, dy)) = dis {
             chart
                 .draw_series([TriangleMarker::new((dx, dy), 11, red.filled())])
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
         }
     }
-    root.present().map_err(|e| err(&e))
+    root.present().map_err(err)
 }

@@ -1,5 +1,13 @@
-//! [`HostError`]: every way a host-sim command can fail, keeping its cause
-//! (a link's failure is a [`LinkError`] of `delta-link`).
+//! [`HostError`]: every way a host-sim command can fail. It only combines
+//! the errors of the layers below, each keeping its cause: a link's
+//! [`LinkError`] (`delta-link`), the simulator's [`SimError`] and a plant
+//! file's [`PlantFileError`] (`delta-sim`), the controller's
+//! [`ConfigError`], `delta-core`'s kinematics, dynamics and control errors,
+//! the analyses' [`PolesError`], [`LoopError`] (the stability sweep's
+//! closed-loop runs) and [`IdentError`]
+//! (`delta-research`), a plot's [`PlotError`] (`crate::plots`); what is
+//! host-sim's own is an invalid argument, a parameter file, a file's I/O and
+//! an identification run without data ([`IdentifyRunError`]).
 //! The binary prints its first line (`error: ...`) and exits with code 2.
 
 use std::fmt;
@@ -7,11 +15,52 @@ use std::io;
 use std::path::PathBuf;
 
 use delta_controller::ConfigError;
+use delta_controller::FaultKind;
 use delta_core::control::ControlError;
 use delta_core::dynamics::DynamicsError;
 use delta_core::KinematicsError;
 use delta_link::LinkError;
-use delta_sim::SimError;
+use delta_research::closed_loop::LoopError;
+use delta_research::identification::IdentError;
+use delta_research::poles::PolesError;
+use delta_sim::{PlantFileError, SimError};
+
+use crate::plots::PlotError;
+
+/// Why `host-sim identify`'s excitation run gave nothing to fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum IdentifyRunError {
+    /// The device faulted during the run.
+    Fault {
+        /// Samples streamed before the fault.
+        samples: usize,
+        /// The fault.
+        kind: FaultKind,
+    },
+    /// The run did not reach its Done phase.
+    DidNotEnd,
+    /// The run streamed no samples.
+    NoSamples,
+    /// The run streamed no Tare samples.
+    NoTareSamples,
+}
+
+impl fmt::Display for IdentifyRunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Fault { samples, kind } => write!(
+                f,
+                "identification run ended in a fault after {samples} samples: {kind}"
+            ),
+            Self::DidNotEnd => f.write_str("the identification run did not end"),
+            Self::NoSamples => f.write_str("the identification run streamed no samples"),
+            Self::NoTareSamples => f.write_str("the identification run streamed no tare samples"),
+        }
+    }
+}
+
+impl std::error::Error for IdentifyRunError {}
 
 /// Why a host-sim command failed.
 #[derive(Debug)]
@@ -35,12 +84,7 @@ pub enum HostError {
         source: io::Error,
     },
     /// Rendering a plot failed.
-    Plot {
-        /// The file.
-        path: PathBuf,
-        /// The renderer's message.
-        reason: String,
-    },
+    Plot(PlotError),
     /// The link to the device failed.
     Link(LinkError),
     /// The controller configuration is invalid.
@@ -53,8 +97,16 @@ pub enum HostError {
     Dynamics(DynamicsError),
     /// A control-law computation failed.
     Control(ControlError),
-    /// A numerical analysis failed (root finding, eigenvalues).
-    Analysis(String),
+    /// A plant file (`--plant`) or the draw of an as-built device failed.
+    Plant(PlantFileError),
+    /// The pole analysis of `analyze` failed (root finding, eigenvalues).
+    Poles(PolesError),
+    /// A closed-loop run of the stability sweep could not be made.
+    ClosedLoop(LoopError),
+    /// The identification's fit failed.
+    Identification(IdentError),
+    /// The identification run gave nothing to fit.
+    Identify(IdentifyRunError),
 }
 
 impl HostError {
@@ -78,14 +130,18 @@ impl fmt::Display for HostError {
             Self::Input(m) => f.write_str(m),
             Self::Params { path, reason } => write!(f, "{}: {reason}", path.display()),
             Self::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            Self::Plot { path, reason } => write!(f, "plot {}: {reason}", path.display()),
+            Self::Plot(e) => e.fmt(f),
             Self::Link(e) => e.fmt(f),
             Self::Config(e) => e.fmt(f),
             Self::Simulation(e) => e.fmt(f),
             Self::Kinematics(e) => e.fmt(f),
             Self::Dynamics(e) => e.fmt(f),
             Self::Control(e) => e.fmt(f),
-            Self::Analysis(m) => f.write_str(m),
+            Self::Plant(e) => e.fmt(f),
+            Self::Poles(e) => e.fmt(f),
+            Self::ClosedLoop(e) => e.fmt(f),
+            Self::Identification(e) => e.fmt(f),
+            Self::Identify(e) => e.fmt(f),
         }
     }
 }
@@ -100,45 +156,41 @@ impl std::error::Error for HostError {
             Self::Kinematics(e) => Some(e),
             Self::Dynamics(e) => Some(e),
             Self::Control(e) => Some(e),
-            _ => None,
+            Self::Plot(e) => Some(e),
+            Self::Plant(e) => Some(e),
+            Self::Poles(e) => Some(e),
+            Self::ClosedLoop(e) => Some(e),
+            Self::Identification(e) => Some(e),
+            Self::Identify(e) => Some(e),
+            Self::Input(_) | Self::Params { .. } => None,
         }
     }
 }
 
-impl From<LinkError> for HostError {
-    fn from(e: LinkError) -> Self {
-        Self::Link(e)
-    }
+/// `From` for each layer's error: `?` keeps the cause.
+macro_rules! from_layer {
+    ($($source:ty => $variant:ident),* $(,)?) => {
+        $(impl From<$source> for HostError {
+            fn from(e: $source) -> Self {
+                Self::$variant(e)
+            }
+        })*
+    };
 }
 
-impl From<SimError> for HostError {
-    fn from(e: SimError) -> Self {
-        Self::Simulation(e)
-    }
-}
-
-impl From<KinematicsError> for HostError {
-    fn from(e: KinematicsError) -> Self {
-        Self::Kinematics(e)
-    }
-}
-
-impl From<DynamicsError> for HostError {
-    fn from(e: DynamicsError) -> Self {
-        Self::Dynamics(e)
-    }
-}
-
-impl From<ControlError> for HostError {
-    fn from(e: ControlError) -> Self {
-        Self::Control(e)
-    }
-}
-
-impl From<ConfigError> for HostError {
-    fn from(e: ConfigError) -> Self {
-        Self::Config(e)
-    }
+from_layer! {
+    LinkError => Link,
+    SimError => Simulation,
+    KinematicsError => Kinematics,
+    DynamicsError => Dynamics,
+    ControlError => Control,
+    ConfigError => Config,
+    PlotError => Plot,
+    PlantFileError => Plant,
+    PolesError => Poles,
+    LoopError => ClosedLoop,
+    IdentError => Identification,
+    IdentifyRunError => Identify,
 }
 
 /// The result of host-sim operations.

@@ -42,7 +42,7 @@ use delta_research::identification::{self, Identified, LegParam, Param, Prior, R
 use delta_sim::{NoUser, PlantSim, SimConfig};
 use serde_json::json;
 
-use crate::error::{HostError, Result};
+use crate::error::{HostError, IdentifyRunError, Result};
 use crate::params::Params;
 use crate::run::device_config;
 use delta_link::LinkError;
@@ -150,7 +150,7 @@ pub fn choose_excitation(measured: &Params, candidates: u32) -> Result<Choice> {
             volts.push(out);
         }
         let c = identification::excitation_condition_number(&prior, &theta, &volts, dt)
-            .map_err(|e| HostError::Analysis(e.to_string()))?;
+            .map_err(HostError::Identification)?;
         ranked.push((seed, c));
     }
     let best = ranked
@@ -217,14 +217,14 @@ pub fn collect(measured: &Params, plant: &Plant, seed: u32) -> Result<Collected>
             }
         }
         if let State::Fault(kind) = app.state() {
-            return Err(HostError::Analysis(format!(
-                "identification run ended in a fault after {} samples: {kind}",
-                samples.len()
-            )));
+            return Err(HostError::Identify(IdentifyRunError::Fault {
+                samples: samples.len(),
+                kind,
+            }));
         }
         sim.step(&out.actuation, &mut NoUser)?;
     }
-    Err(HostError::Analysis("the identification run did not end".into()))
+    Err(HostError::Identify(IdentifyRunError::DidNotEnd))
 }
 
 /// The fit's record (Excite phase) and the tare (mean force counts of the
@@ -235,12 +235,12 @@ pub fn record_of(measured: &Params, c: &Collected, period_s: f64) -> Result<(Rec
     let first = c
         .samples
         .first()
-        .ok_or_else(|| HostError::Analysis("no samples".into()))?;
+        .ok_or(HostError::Identify(IdentifyRunError::NoSamples))?;
     let offset: [f64; 3] =
         std::array::from_fn(|j| c.first_theta_rad[j] - f64::from(first.encoder_counts[j]) * rad_per_count);
     let tare_samples: Vec<&IdentSample> = c.samples.iter().filter(|s| s.phase == IdentPhase::Tare).collect();
     if tare_samples.is_empty() {
-        return Err(HostError::Analysis("no tare samples".into()));
+        return Err(HostError::Identify(IdentifyRunError::NoTareSamples));
     }
     let tare: [i32; 3] = std::array::from_fn(|j| {
         let sum: f64 = tare_samples.iter().map(|s| f64::from(s.force_counts[j])).sum();
@@ -342,8 +342,7 @@ pub fn identify_device(
     let seed = choose_excitation(measured, candidates)?.seed;
     let c = collect(measured, plant, seed)?;
     let (record, tare) = record_of(measured, &c, 1.0 / plant.sim.control_rate_hz)?;
-    let fit = identification::identify(&prior_of(measured), &record)
-        .map_err(|e| HostError::Analysis(e.to_string()))?;
+    let fit = identification::identify(&prior_of(measured), &record).map_err(HostError::Identification)?;
     Ok((controller_params(measured, &fit, tare), fit, seed))
 }
 
@@ -444,8 +443,7 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
     }
     let c = collect(measured, &plant, seed)?;
     let (record, tare) = record_of(measured, &c, 1.0 / plant.sim.control_rate_hz)?;
-    let fit = identification::identify(&prior_of(measured), &record)
-        .map_err(|e| HostError::Analysis(e.to_string()))?;
+    let fit = identification::identify(&prior_of(measured), &record).map_err(HostError::Identification)?;
     let params = controller_params(measured, &fit, tare);
     let rows: Vec<serde_json::Value> = fit
         .params

@@ -5,32 +5,18 @@
 use std::path::Path;
 
 use delta_core::control::ControlParams;
-use delta_core::dynamics::{DeltaModel, Inertia, GRAVITY_M_S2};
-use delta_core::legs::{self, LegParams};
+use delta_core::dynamics::{DeltaModel, Inertia};
+use delta_core::legs::LegParams;
 use delta_core::motor::MotorParams;
 use delta_core::sensor::SensorParams;
 use delta_core::{Geometry, LEGS};
 use delta_proto::DeviceSpec;
 use delta_research::design::DesignConfig;
+pub use delta_sim::plant_file::{AsBuiltTable, World};
+use delta_sim::PlantParams;
 use serde::Deserialize;
 
 use crate::error::HostError;
-
-/// `[world]`: the environment the device sits in.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct World {
-    /// Gravitational acceleration along −Z, m/s² (the dissertation uses 9.8).
-    pub gravity_m_per_s2: f64,
-}
-
-impl Default for World {
-    fn default() -> Self {
-        Self {
-            gravity_m_per_s2: GRAVITY_M_S2,
-        }
-    }
-}
 
 /// Everything a `--params` file may override.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -81,10 +67,10 @@ pub struct Params {
     pub legs: Vec<LegParams<f64>>,
     /// `[as_built]`: the plant's physics a nominal model lacks
     /// (winding_heating, force_gain, force_offset_n; see
-    /// [`crate::as_built::AsBuiltTable`]). Read by the simulated plant
-    /// only; the controller ignores it.
+    /// [`AsBuiltTable`]). Read by the simulated plant only; the
+    /// controller ignores it.
     #[serde(default)]
-    pub as_built: crate::as_built::AsBuiltTable,
+    pub as_built: AsBuiltTable,
     /// The simulated device when it is not this model (`--plant FILE`,
     /// `--as-built SEED`, [`crate::as_built::load_plant`]); `None`: the
     /// plant is the controller's model. Not a file key.
@@ -107,11 +93,9 @@ impl Params {
                 None => msg,
             }
         })?;
-        p.apply_legs()?;
-        p.geometry.validate().map_err(|e| e.to_string())?;
-        p.model().validate().map_err(|e| e.to_string())?;
-        p.motor.validate().map_err(|e| format!("motor: {e}"))?;
-        p.device_spec().validate().map_err(|e| e.to_string())?;
+        let plant = p.plant_params().checked().map_err(|e| e.to_string())?;
+        p.geometry = plant.geometry;
+        p.inertia = plant.inertia;
         p.control.validate().map_err(|e| e.to_string())?;
         p.design
             .validate(p.geometry.rod_spacing_m)
@@ -119,43 +103,46 @@ impl Params {
         Ok(p)
     }
 
-    /// Checks the `[[legs]]` tables (none or three, each valid) and writes
-    /// their lengths and masses into `geometry` and `inertia`.
-    fn apply_legs(&mut self) -> Result<(), String> {
-        if !(self.legs.is_empty() || self.legs.len() == LEGS) {
-            return Err(format!(
-                "[[legs]]: give none or exactly {LEGS} tables (one per leg, in leg order), got {}",
-                self.legs.len()
-            ));
+    /// The plant's tables of these parameters (`delta_sim`'s schema of a
+    /// plant file: everything but `[control]` and `[design]`).
+    pub fn plant_params(&self) -> PlantParams {
+        PlantParams {
+            geometry: self.geometry,
+            inertia: self.inertia,
+            world: self.world,
+            motor: self.motor,
+            device: self.device,
+            sensor: self.sensor,
+            legs: self.legs.clone(),
+            as_built: self.as_built,
+            ..PlantParams::default()
         }
-        for (i, leg) in self.legs.iter().enumerate() {
-            leg.validate()
-                .map_err(|e| format!("[[legs]] table {}: {e}", i + 1))?;
-        }
-        let legs = self.leg_params();
-        let mut model = self.model();
-        legs::apply_to_model(&legs, &mut model);
-        self.geometry = model.geometry;
-        self.inertia = model.inertia;
-        Ok(())
+    }
+
+    /// Replaces the plant's tables by `plant`'s (keeps `[control]`,
+    /// `[design]` and [`Params::plant`]).
+    pub fn set_plant_params(&mut self, plant: PlantParams) {
+        self.geometry = plant.geometry;
+        self.inertia = plant.inertia;
+        self.world = plant.world;
+        self.motor = plant.motor;
+        self.device = plant.device;
+        self.sensor = plant.sensor;
+        self.legs = plant.legs;
+        self.as_built = plant.as_built;
     }
 
     /// The three legs' overrides (all empty without `[[legs]]`).
     pub fn leg_params(&self) -> [LegParams<f64>; LEGS] {
-        match self.legs.as_slice() {
-            [a, b, c] => [*a, *b, *c],
-            _ => [LegParams::default(); LEGS],
-        }
+        self.plant_params().leg_params()
     }
 
     /// Replaces the `[[legs]]` overrides (three tables) and writes their
     /// lengths and masses into `geometry` and `inertia`, as a file would.
     pub fn set_leg_params(&mut self, legs: [LegParams<f64>; LEGS]) {
-        self.legs = legs.to_vec();
-        let mut model = self.model();
-        legs::apply_to_model(&legs, &mut model);
-        self.geometry = model.geometry;
-        self.inertia = model.inertia;
+        let mut plant = self.plant_params();
+        plant.set_leg_params(legs);
+        self.set_plant_params(plant);
     }
 
     /// The device spec: `[device]` with the `[motor]` table.

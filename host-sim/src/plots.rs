@@ -3,13 +3,49 @@
 //! ±12 V limits. The font is embedded (DejaVu Sans, see `assets/`), so no
 //! system font library is needed.
 
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
+use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
-use crate::error::HostError;
 use crate::record::Sample;
+
+/// What the bitmap renderer reports.
+pub type RenderError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
+
+/// Why a PNG plot could not be drawn or written.
+#[derive(Debug)]
+pub struct PlotError {
+    /// The file.
+    pub path: PathBuf,
+    /// The renderer's error.
+    pub source: RenderError,
+}
+
+impl PlotError {
+    /// The error constructor for the plot written to `path` (for
+    /// `map_err`).
+    pub fn at(path: &Path) -> impl Fn(RenderError) -> PlotError + Copy + '_ {
+        move |source| PlotError {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "plot {}: {}", self.path.display(), self.source)
+    }
+}
+
+impl std::error::Error for PlotError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
@@ -61,17 +97,14 @@ fn draw(
     title: &str,
     samples: &[Sample],
     panels: &[(&str, Vec<Curve<'_>>, Vec<f64>)],
-) -> Result<(), HostError> {
+) -> Result<(), PlotError> {
     ensure_font();
-    let err = |e: &dyn std::fmt::Display| HostError::Plot {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
+    let err = PlotError::at(path);
     let height = 260 * panels.len() as u32 + 60;
     let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(50);
-    top.titled(title, ("sans-serif", 26)).map_err(|e| err(&e))?;
+    top.titled(title, ("sans-serif", 26)).map_err(err)?;
     let t_end = samples.last().map_or(1.0, |s| s.t_s).max(1e-3);
     let t_start = samples.first().map_or(0.0, |s| s.t_s).min(t_end - 1e-3);
     for (area, (ylabel, curves, hlines)) in body.split_evenly((panels.len(), 1)).iter().zip(panels) {
@@ -81,13 +114,13 @@ fn draw(
             .x_label_area_size(36)
             .y_label_area_size(80)
             .build_cartesian_2d(t_start..t_end, lo..hi)
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc(*ylabel)
             .draw()
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         for &h in hlines {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -96,7 +129,7 @@ fn draw(
                     4,
                     ShapeStyle::from(&BLACK).stroke_width(1),
                 ))
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
         }
         for c in curves {
             let pts = samples.iter().map(|s| (s.t_s, (c.value)(s)));
@@ -107,7 +140,7 @@ fn draw(
             } else {
                 chart.draw_series(LineSeries::new(pts, style))
             }
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
             series
                 .label(c.label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
@@ -119,9 +152,9 @@ fn draw(
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
             .draw()
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
     }
-    root.present().map_err(|e| err(&e))
+    root.present().map_err(err)
 }
 
 fn curve<'a>(label: &'a str, colour: RGBColor, dashed: bool, f: impl Fn(&Sample) -> f64 + 'a) -> Curve<'a> {
@@ -137,7 +170,7 @@ const AXES: [&str; 3] = ["X", "Y", "Z"];
 
 /// Writes `positions.png`, `position_vs_reference.png`,
 /// `force_vs_reference.png` and `voltages.png` into `dir`.
-pub fn write_all(dir: &Path, strategy: &str, samples: &[Sample], supply_v: f64) -> Result<(), HostError> {
+pub fn write_all(dir: &Path, strategy: &str, samples: &[Sample], supply_v: f64) -> Result<(), PlotError> {
     let pos: Vec<Curve<'_>> = (0..3)
         .map(|k| curve(["x", "y", "z"][k], COLOURS[k], false, move |s: &Sample| s.x_m[k]))
         .collect();

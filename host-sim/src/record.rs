@@ -154,8 +154,7 @@ pub struct RunContext {
     pub has_position_reference: bool,
 }
 
-/// Cut-off of the ripple metric's high-pass filter, Hz.
-pub const RIPPLE_CUTOFF_HZ: f64 = 50.0;
+pub use delta_research::signal::{high_pass, RIPPLE_CUTOFF_HZ};
 
 /// Samples after each change of the contact state left out of the ripple
 /// metric, s (one period of the 50 Hz cut-off: the impact transient).
@@ -214,31 +213,6 @@ pub struct Summary {
 
 /// Averaging window of `steady_contact_force_n`, s.
 pub const STEADY_WINDOW_S: f64 = 0.2;
-
-/// Second-order Butterworth high-pass at `cutoff_hz` (bilinear transform,
-/// pre-warped) of `x` sampled every `dt_s`, started in steady state at the
-/// first value. Offline.
-pub fn high_pass(x: &[f64], dt_s: f64, cutoff_hz: f64) -> Vec<f64> {
-    if x.is_empty() || !(dt_s > 0.0) {
-        return vec![0.0; x.len()];
-    }
-    let k = (std::f64::consts::PI * cutoff_hz * dt_s).tan();
-    let q = std::f64::consts::FRAC_1_SQRT_2;
-    let norm = 1.0 / (1.0 + k / q + k * k);
-    let (b0, b1, b2) = (norm, -2.0 * norm, norm);
-    let a1 = 2.0 * (k * k - 1.0) * norm;
-    let a2 = (1.0 - k / q + k * k) * norm;
-    let x0 = x[0];
-    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
-    x.iter()
-        .map(|&v| {
-            let u = v - x0;
-            let y = b0 * u + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-            (x2, x1, y2, y1) = (x1, u, y1, y);
-            y
-        })
-        .collect()
-}
 
 /// [`Summary::force_ripple_n_rms`] of `samples` (the ticks before a fault).
 fn force_ripple(samples: &[&Sample], walls: &Walls) -> Option<f64> {

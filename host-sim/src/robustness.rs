@@ -314,18 +314,15 @@ type RowValue = fn(&Row) -> Option<f64>;
 /// and calibrated side by side, and the same for the ripple.
 fn plot(rows: &[Row], strategies: &[Strategy], path: &Path) -> Result<()> {
     crate::plots::ensure_font();
-    let err = |e: &dyn std::fmt::Display| HostError::Plot {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
+    let err = crate::plots::PlotError::at(path);
     let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(50);
     top.titled(
         "As-built devices, walls scenario: distributions per strategy (blue uncalibrated, red calibrated)",
         ("sans-serif", 22),
     )
-    .map_err(|e| err(&e))?;
+    .map_err(err)?;
     fn penetration(r: &Row) -> Option<f64> {
         Some(r.max_penetration_mm)
     }
@@ -351,7 +348,7 @@ fn plot(rows: &[Row], strategies: &[Strategy], path: &Path) -> Result<()> {
             .x_label_area_size(40)
             .y_label_area_size(60)
             .build_cartesian_2d(-0.5..(n - 0.5), 0.0..hi)
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         let names: Vec<&str> = strategies.iter().map(|s| s.name()).collect();
         chart
             .configure_mesh()
@@ -366,13 +363,13 @@ fn plot(rows: &[Row], strategies: &[Strategy], path: &Path) -> Result<()> {
             })
             .y_desc(*label)
             .draw()
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         chart
             .draw_series(LineSeries::new(
                 vec![(-0.5, *goal), (n - 0.5, *goal)],
                 RGBColor(20, 150, 60),
             ))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         for (i, s) in strategies.iter().enumerate() {
             for (cal, dx, colour) in [
                 (false, -0.15, RGBColor(0, 90, 200)),
@@ -396,24 +393,24 @@ fn plot(rows: &[Row], strategies: &[Strategy], path: &Path) -> Result<()> {
                         [(x - w, q(0.25)), (x + w, q(0.75))],
                         style,
                     )))
-                    .map_err(|e| err(&e))?;
+                    .map_err(err)?;
                 chart
                     .draw_series([
                         PathElement::new(vec![(x - w, q(0.5)), (x + w, q(0.5))], style),
                         PathElement::new(vec![(x, q(0.0)), (x, q(0.25))], style),
                         PathElement::new(vec![(x, q(0.75)), (x, q(1.0))], style),
                     ])
-                    .map_err(|e| err(&e))?;
+                    .map_err(err)?;
                 chart
                     .draw_series(
                         v.iter()
                             .map(|&y| Circle::new((x + 0.02, y), 2, colour.mix(0.5).filled())),
                     )
-                    .map_err(|e| err(&e))?;
+                    .map_err(err)?;
             }
         }
     }
-    root.present().map_err(|e| err(&e))?;
+    root.present().map_err(err)?;
     Ok(())
 }
 
