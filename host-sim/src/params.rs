@@ -87,7 +87,8 @@ impl Params {
             let msg = e.message().trim().to_string();
             match e.span() {
                 Some(span) => {
-                    let line = text[..span.start.min(text.len())].lines().count().max(1);
+                    // 1 + the newlines before the span (a key at a line's start is on that line).
+                    let line = 1 + text[..span.start.min(text.len())].matches('\n').count();
                     format!("{msg} (line {line})")
                 }
                 None => msg,

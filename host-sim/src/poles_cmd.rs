@@ -5,9 +5,7 @@
 
 use std::fmt::Write as _;
 
-use delta_research::poles::{
-    analyse, printed_force_plant, stable, worst_relative_distance, PoleAnalysis, C64,
-};
+use delta_research::poles::{analyse, printed_force_plant, stable, worst_relative_distance, C64};
 use serde_json::{json, Value};
 
 use crate::cli::AnalyzeArgs;
@@ -50,27 +48,9 @@ fn axis_lines(text: &mut String, k: usize, [printed, listed, model, fixed]: [&[C
 
 /// Runs `host-sim analyze`.
 pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
-    let PoleAnalysis {
-        position_compensators: pos_comp,
-        force_compensators: force_comp,
-        preset_mismatches,
-        printed_position: printed_pos,
-        printed_force,
-        printed_force_other_sign,
-        listed_position: listed_pos,
-        listed_force,
-        model_position: model_pos,
-        model_position_fixed: model_pos_fixed,
-        model_force,
-        model_force_fixed,
-        model_force_other_sign: model_force_other,
-        model_force_dc_gain_n_per_v: model_dc,
-        open_position: open_pos,
-        open_force,
-        model_position_all: model_pos_all,
-        model_force_all,
-    } = analyse(params.model(), params.motor, params.sensor)?;
-    let comp_notes: Vec<String> = preset_mismatches
+    let p = analyse(params.model(), params.motor, params.sensor)?;
+    let comp_notes: Vec<String> = p
+        .preset_mismatches
         .iter()
         .map(|m| {
             if m.force {
@@ -99,49 +79,49 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
                            output x_k, compensator state appended; model.position lists the closed-loop eigenvalues the loop moves, \
                            model.fixed_modes those equal to open-loop eigenvalues (other axes' modes, unreachable or unseen \
                            from E_k, which minreal would cancel); all_loops_closed closes the three loops together",
-        "model_force": "sensor mass held fixed (6 mechanism states), input U = J^T e_k E_k, output F_m,k, \
+        "p.model_force": "sensor mass held fixed (6 mechanism states), input U = J^T e_k E_k, output F_m,k, \
                         error F_m - F_ref as for the printed data; moved/fixed split as for the position loop",
     });
     let json = json!({
-        "position": axes_json(&printed_pos),
-        "force": axes_json(&printed_force),
+        "position": axes_json(&p.printed_position),
+        "force": axes_json(&p.printed_force),
         "model": {
-            "position": axes_json(&model_pos),
-            "force": axes_json(&model_force),
-            "force_other_sign": axes_json(&model_force_other),
+            "position": axes_json(&p.model_position),
+            "force": axes_json(&p.model_force),
+            "force_other_sign": axes_json(&p.model_force_other_sign),
             "fixed_modes": {
-                "position": axes_json(&model_pos_fixed),
-                "force": axes_json(&model_force_fixed),
+                "position": axes_json(&p.model_position_fixed),
+                "force": axes_json(&p.model_force_fixed),
             },
             "all_loops_closed": {
-                "position": poles_json(&model_pos_all),
-                "force": poles_json(&model_force_all),
+                "position": poles_json(&p.model_position_all),
+                "force": poles_json(&p.model_force_all),
             },
             "open_loop": {
-                "position": poles_json(&open_pos),
-                "force": poles_json(&open_force),
+                "position": poles_json(&p.open_position),
+                "force": poles_json(&p.open_force),
             },
-            "force_dc_gain_n_per_v": { "x": model_dc[0], "y": model_dc[1], "z": model_dc[2] },
+            "force_dc_gain_n_per_v": { "x": p.model_force_dc_gain_n_per_v[0], "y": p.model_force_dc_gain_n_per_v[1], "z": p.model_force_dc_gain_n_per_v[2] },
             "stable": {
-                "position": model_pos.iter().all(|p| stable(p)),
-                "force": model_force.iter().all(|p| stable(p)),
-                "force_other_sign": model_force_other.iter().all(|p| stable(p)),
-                "position_fixed_modes": model_pos_fixed.iter().all(|p| stable(p)),
-                "all_loops_closed": { "position": stable(&model_pos_all), "force": stable(&model_force_all) },
+                "position": p.model_position.iter().all(|p| stable(p)),
+                "force": p.model_force.iter().all(|p| stable(p)),
+                "force_other_sign": p.model_force_other_sign.iter().all(|p| stable(p)),
+                "position_fixed_modes": p.model_position_fixed.iter().all(|p| stable(p)),
+                "all_loops_closed": { "position": stable(&p.model_position_all), "force": stable(&p.model_force_all) },
             },
         },
-        "force_other_sign": axes_json(&printed_force_other_sign),
+        "force_other_sign": axes_json(&p.printed_force_other_sign),
         "printed_reference": {
-            "position": axes_json(&listed_pos),
-            "force": axes_json(&listed_force),
+            "position": axes_json(&p.listed_position),
+            "force": axes_json(&p.listed_force),
         },
         "max_relative_distance_to_printed_reference": {
-            "position": dist_json(&printed_pos, &listed_pos),
-            "force": dist_json(&printed_force, &listed_force),
+            "position": dist_json(&p.printed_position, &p.listed_position),
+            "force": dist_json(&p.printed_force, &p.listed_force),
         },
         "compensators": {
-            "position": pos_comp.iter().map(|c| json!([c.gain, c.zero_time_constant_s, c.pole_time_constant_s])).collect::<Vec<_>>(),
-            "force": force_comp.iter().map(|c| json!([c.gain, c.zero_time_constant_s, c.pole_time_constant_s])).collect::<Vec<_>>(),
+            "position": p.position_compensators.iter().map(|c| json!([c.gain, c.zero_time_constant_s, c.pole_time_constant_s])).collect::<Vec<_>>(),
+            "force": p.force_compensators.iter().map(|c| json!([c.gain, c.zero_time_constant_s, c.pole_time_constant_s])).collect::<Vec<_>>(),
             "match_printed": comp_notes.is_empty(),
             "notes": comp_notes,
         },
@@ -180,10 +160,10 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
             &mut text,
             k,
             [
-                &printed_pos[k],
-                &listed_pos[k],
-                &model_pos[k],
-                &model_pos_fixed[k],
+                &p.printed_position[k],
+                &p.listed_position[k],
+                &p.model_position[k],
+                &p.model_position_fixed[k],
             ],
         );
     }
@@ -191,11 +171,11 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
         text,
         "  (7.2.1) = (7.2.2): the printed data give the same poles for X and Y."
     );
-    let _ = writeln!(text, "  model open loop  {}", fmt_poles(&open_pos));
+    let _ = writeln!(text, "  model open loop  {}", fmt_poles(&p.open_position));
     let _ = writeln!(
         text,
         "  model, all three loops closed  {}",
-        fmt_poles(&model_pos_all)
+        fmt_poles(&p.model_position_all)
     );
     let _ = writeln!(
         text,
@@ -206,13 +186,13 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
             &mut text,
             k,
             [
-                &printed_force[k],
-                &listed_force[k],
-                &model_force[k],
-                &model_force_fixed[k],
+                &p.printed_force[k],
+                &p.listed_force[k],
+                &p.model_force[k],
+                &p.model_force_fixed[k],
             ],
         );
-        let dc = model_dc[k].map_or("n/a".to_string(), |g| format!("{g:.4}"));
+        let dc = p.model_force_dc_gain_n_per_v[k].map_or("n/a".to_string(), |g| format!("{g:.4}"));
         let _ = writeln!(text, "    model F_m/E DC gain {dc} N/V (printed plant: {:.4})", {
             let (n, d) = printed_force_plant(k);
             n[0] / d[d.len() - 1]
@@ -221,21 +201,24 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
     let _ = writeln!(
         text,
         "  model open loop (sensor fixed)  {}",
-        fmt_poles(&open_force)
+        fmt_poles(&p.open_force)
     );
     let _ = writeln!(
         text,
         "  model, all three loops closed  {}",
-        fmt_poles(&model_force_all)
+        fmt_poles(&p.model_force_all)
     );
     let _ = writeln!(text, "  On F_ref - F_m instead (positive feedback on -P):");
-    for k in 0..3 {
+    for (axis, (printed, model)) in AXES
+        .iter()
+        .zip(p.printed_force_other_sign.iter().zip(&p.model_force_other_sign))
+    {
         let _ = writeln!(
             text,
             "    {} printed data {}   model {}",
-            AXES[k].to_uppercase(),
-            fmt_poles(&printed_force_other_sign[k]),
-            fmt_poles(&model_force_other[k])
+            axis.to_uppercase(),
+            fmt_poles(printed),
+            fmt_poles(model)
         );
     }
     Ok(Report { json, text })

@@ -266,7 +266,7 @@ impl PlantParams {
             path: path.to_path_buf(),
             line: source
                 .span()
-                .map(|span| text[..span.start.min(text.len())].lines().count().max(1)),
+                .map(|span| 1 + text[..span.start.min(text.len())].matches('\n').count()),
             source: Box::new(source),
         })?;
         parsed.checked().map_err(|source| PlantFileError::Invalid {
@@ -450,8 +450,9 @@ mod tests {
             "{e}"
         );
         assert!(!e.contains('\n'), "one line: {e}");
+        // A wrong type: toml names the line (the key's).
         let e = parse("[as_built]\nforce_gain = 1.0\n").unwrap_err().to_string();
-        assert!(e.contains("force_gain"), "{e}");
+        assert!(e.contains("array of length 3") && e.contains("line 2"), "{e}");
         let e = parse("[[legs]]\nrod_m = 0.09\n").unwrap_err().to_string();
         assert!(e.contains("exactly 3"), "{e}");
         let e = parse("[[legs]]\n[[legs]]\nrod_m = -0.09\n[[legs]]\n")
