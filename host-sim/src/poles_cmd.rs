@@ -79,7 +79,7 @@ pub fn run(params: &Params, _args: &AnalyzeArgs) -> Result<Report, HostError> {
                            output x_k, compensator state appended; model.position lists the closed-loop eigenvalues the loop moves, \
                            model.fixed_modes those equal to open-loop eigenvalues (other axes' modes, unreachable or unseen \
                            from E_k, which minreal would cancel); all_loops_closed closes the three loops together",
-        "p.model_force": "sensor mass held fixed (6 mechanism states), input U = J^T e_k E_k, output F_m,k, \
+        "model_force": "sensor mass held fixed (6 mechanism states), input U = J^T e_k E_k, output F_m,k, \
                         error F_m - F_ref as for the printed data; moved/fixed split as for the position loop",
     });
     let json = json!({
