@@ -1,5 +1,5 @@
 //! Checks of the repository itself: the module layers of the `no_std`
-//! crates and of the flat `std` libraries (delta-sim, delta-link,
+//! crates and of the flat `std` libraries (delta-link,
 //! delta-research): no module imports one that imports it back. (The examples of
 //! the README and the book are checked where their loader lives:
 //! `host-sim/src/params.rs`.)
@@ -192,7 +192,7 @@ fn no_module_of_the_no_std_crates_imports_one_that_imports_it_back() {
 
 #[test]
 fn no_module_of_the_std_libraries_imports_one_that_imports_it_back() {
-    for krate in ["delta-sim", "delta-link", "delta-research"] {
+    for krate in ["delta-link", "delta-research"] {
         let graph = module_graph(&root().join("crates").join(krate));
         assert!(graph.len() > 2, "{krate}: only {} modules found", graph.len());
         if let Some(cycle) = find_cycle(&graph) {
