@@ -44,7 +44,7 @@ use delta_research::identification::{self, Identified, LegParam, Param, Prior, R
 use delta_sim::{NoUser, PlantSim, SimConfig};
 use serde_json::json;
 
-use crate::error::{HostError, Result};
+use crate::error::{HostError, IdentifyRunError, Result};
 use crate::params::Params;
 use crate::robustness::{Calibration, ParamError};
 use crate::run::device_config;
@@ -159,7 +159,7 @@ pub fn choose_excitation(measured: &Params, candidates: u32) -> Result<Choice> {
             volts.push(out);
         }
         let c = identification::excitation_condition_number(&prior, &theta, &volts, dt)
-            .map_err(|e| HostError::Analysis(e.to_string()))?;
+            .map_err(HostError::Identification)?;
         ranked.push((seed, c));
     }
     let best = ranked
@@ -233,17 +233,15 @@ fn collect_on(link: &mut dyn DeviceLink, mut sim: PlantSim, seed: u32) -> Result
             }
         }
         if state == StateId::Identifying && reply.ident.is_none() {
-            return Err(HostError::Analysis(format!(
-                "the link {} delivers no identification samples (its device is identifying)",
-                link.name()
-            )));
+            return Err(HostError::Identify(IdentifyRunError::NoSamplesOnLink {
+                link: link.name(),
+            }));
         }
         if state == StateId::Fault {
-            return Err(HostError::Analysis(format!(
-                "identification run ended in a fault after {} samples (fault flags {:#x})",
-                samples.len(),
-                reply.telemetry.fault_flags
-            )));
+            return Err(HostError::Identify(IdentifyRunError::Fault {
+                samples: samples.len(),
+                fault_flags: reply.telemetry.fault_flags,
+            }));
         }
         // The second Idle tick: the first one gave the position estimate
         // the command needs.
@@ -254,7 +252,7 @@ fn collect_on(link: &mut dyn DeviceLink, mut sim: PlantSim, seed: u32) -> Result
         }
         sim.step(&reply.actuation, &mut NoUser)?;
     }
-    Err(HostError::Analysis("the identification run did not end".into()))
+    Err(HostError::Identify(IdentifyRunError::DidNotEnd))
 }
 
 /// The fit's record (Excite phase) and the tare (mean force counts of the
@@ -265,12 +263,12 @@ pub fn record_of(measured: &Params, c: &Collected, period_s: f64) -> Result<(Rec
     let first = c
         .samples
         .first()
-        .ok_or_else(|| HostError::Analysis("no samples".into()))?;
+        .ok_or(HostError::Identify(IdentifyRunError::NoSamples))?;
     let offset: [f64; 3] =
         std::array::from_fn(|j| c.first_theta_rad[j] - f64::from(first.encoder_counts[j]) * rad_per_count);
     let tare_samples: Vec<&IdentSample> = c.samples.iter().filter(|s| s.phase == IdentPhase::Tare).collect();
     if tare_samples.is_empty() {
-        return Err(HostError::Analysis("no tare samples".into()));
+        return Err(HostError::Identify(IdentifyRunError::NoTareSamples));
     }
     let tare: [i32; 3] = std::array::from_fn(|j| {
         let sum: f64 = tare_samples.iter().map(|s| f64::from(s.force_counts[j])).sum();
@@ -372,8 +370,7 @@ pub fn identify_device(
     let seed = choose_excitation(measured, candidates)?.seed;
     let c = collect(measured, plant, seed)?;
     let (record, tare) = record_of(measured, &c, 1.0 / plant.sim.control_rate_hz)?;
-    let fit = identification::identify(&prior_of(measured), &record)
-        .map_err(|e| HostError::Analysis(e.to_string()))?;
+    let fit = identification::identify(&prior_of(measured), &record).map_err(HostError::Identification)?;
     Ok((controller_params(measured, &fit, tare), fit, seed))
 }
 
@@ -573,8 +570,7 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
         }
     };
     let (record, tare) = record_of(measured, &c, 1.0 / plant.sim.control_rate_hz)?;
-    let fit = identification::identify(&prior_of(measured), &record)
-        .map_err(|e| HostError::Analysis(e.to_string()))?;
+    let fit = identification::identify(&prior_of(measured), &record).map_err(HostError::Identification)?;
     let params = controller_params(measured, &fit, tare);
     let rows: Vec<serde_json::Value> = fit
         .params
@@ -764,12 +760,9 @@ pub fn to_toml(p: &Params) -> String {
 pub fn plot_residuals(fit: &Identified, path: &Path) -> Result<()> {
     use plotters::prelude::*;
     crate::plots::ensure_font();
-    let err = |e: &dyn std::fmt::Display| HostError::Plot {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
+    let err = crate::plots::PlotError::at(path);
     let root = BitMapBackend::new(path, (1200, 720)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let hi = fit.residuals.iter().map(|(_, _, r)| r.abs()).fold(1e-6, f64::max);
     let t_max = fit.residuals.iter().map(|(t, _, _)| *t).fold(1e-3, f64::max);
     let colours = [RGBColor(0, 90, 200), RGBColor(200, 40, 40), RGBColor(20, 150, 60)];
@@ -791,17 +784,13 @@ pub fn plot_residuals(fit: &Identified, path: &Path) -> Result<()> {
             .x_label_area_size(30)
             .y_label_area_size(70)
             .build_cartesian_2d(0.0..t_max, -hi..hi)
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("t, s")
-            .draw()
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("t, s").draw().map_err(err)?;
         chart
             .draw_series(pts.iter().map(|p| Circle::new(*p, 1, colours[j].filled())))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
     }
-    root.present().map_err(|e| err(&e))
+    Ok(root.present().map_err(err)?)
 }
 
 /// `params.png`: each identified base parameter over the truth (1 is
@@ -809,12 +798,9 @@ pub fn plot_residuals(fit: &Identified, path: &Path) -> Result<()> {
 pub fn plot_against_truth(fit: &Identified, truth: &[f64], path: &Path) -> Result<()> {
     use plotters::prelude::*;
     crate::plots::ensure_font();
-    let err = |e: &dyn std::fmt::Display| HostError::Plot {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
+    let err = crate::plots::PlotError::at(path);
     let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let ratio: Vec<(f64, f64)> = fit
         .params
         .iter()
@@ -838,7 +824,7 @@ pub fn plot_against_truth(fit: &Identified, truth: &[f64], path: &Path) -> Resul
         .x_label_area_size(170)
         .y_label_area_size(60)
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)
-        .map_err(|e| err(&e))?;
+        .map_err(err)?;
     chart
         .configure_mesh()
         .x_labels(n)
@@ -856,12 +842,12 @@ pub fn plot_against_truth(fit: &Identified, truth: &[f64], path: &Path) -> Resul
                 .transform(plotters::style::FontTransform::Rotate90),
         )
         .draw()
-        .map_err(|e| err(&e))?;
+        .map_err(err)?;
     let band = RGBColor(20, 150, 60);
     for y in [0.95, 1.05] {
         chart
             .draw_series(LineSeries::new(vec![(-0.5, y), (n as f64 - 0.5, y)], band))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
     }
     let blue = RGBColor(0, 90, 200);
     for (i, (r, s)) in ratio.iter().enumerate() {
@@ -875,15 +861,15 @@ pub fn plot_against_truth(fit: &Identified, truth: &[f64], path: &Path) -> Resul
                 [(x - 0.3, 1.0f64.clamp(lo, hi)), (x + 0.3, r)],
                 blue.mix(0.6).filled(),
             )))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         if s.is_finite() {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(x, (r - s).clamp(lo, hi)), (x, (r + s).clamp(lo, hi))],
                     BLACK.stroke_width(2),
                 )))
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
         }
     }
-    root.present().map_err(|e| err(&e))
+    Ok(root.present().map_err(err)?)
 }
