@@ -10,7 +10,7 @@ use delta_research::workspace::Estimator;
 use crate::run::Scenario;
 use delta_link::{LinkSpec, SimUser, SpecError};
 
-/// Parses a `--link` value: `in-process`, `qemu`, `pty` or
+/// Parses a `--link` value: `in-process`, `qemu`, `vboard`, `pty` or
 /// `serial:PATH[@BAUD]` (the runs' user is their scenario's, so not
 /// `sim:hand`).
 pub fn parse_link(s: &str) -> Result<LinkSpec, String> {
@@ -21,7 +21,7 @@ pub fn parse_link(s: &str) -> Result<LinkSpec, String> {
         Ok(link) => Ok(link),
         Err(SpecError::Serial(reason)) => Err(reason),
         Err(SpecError::Unknown | SpecError::UnknownSimUser) => Err(format!(
-            "unknown link '{s}' (expected in-process, qemu, pty or serial:PATH[@BAUD])"
+            "unknown link '{s}' (expected in-process, qemu, vboard, pty or serial:PATH[@BAUD])"
         )),
     }
 }
@@ -366,7 +366,8 @@ pub struct RunArgs {
     #[arg(long, default_value = "runs/latest")]
     pub out: PathBuf,
     /// Where the controller runs: in-process (software in the loop); qemu (the
-    /// firmware in QEMU, started by host-sim); serial:PATH[@BAUD] (a device on
+    /// firmware in QEMU, started by host-sim); vboard (the stm32f407 release
+    /// image on the virtual board, in lockstep); serial:PATH[@BAUD] (a device on
     /// a serial port, 8N1, 115200 baud by default); pty (a virtual serial port
     /// /dev/pts/N for the device to connect to, e.g. QEMU's `-serial
     /// /dev/pts/N`; waits 60 s or HOST_SIM_PTY_TIMEOUT_S seconds).
@@ -376,7 +377,8 @@ pub struct RunArgs {
     /// (loss, corrupt, duplicate, reorder, command-lost, stall, latency,
     /// jitter, encoder-glitch, encoder-jump, encoder-stuck, force-spike,
     /// force-offset, force-saturation, force-noise, motor-disconnected,
-    /// supply-sag; see the README). The host recovers from device faults
+    /// supply-sag; board-panic, board-hang, break-input on --link vboard;
+    /// see docs/safety.md). The host recovers from device faults
     /// once they are over.
     #[arg(long, value_name = "SPEC", value_parser = parse_faults, allow_hyphen_values = true)]
     pub faults: Option<crate::faults::FaultSpec>,

@@ -144,7 +144,7 @@ fn a_hung_tick_in_lockstep_has_its_outputs_off_and_is_reset_by_the_iwdg_within_i
         if s.reset {
             reset_at = Some(k);
             assert!(!s.drivers_enabled, "drivers off after the reset: {s:?}");
-            let out = ls.board.outputs_at_reset.expect("outputs at the reset");
+            let out = s.at_reset.expect("outputs at the reset");
             assert!(
                 out.compare == [0; 3] && !out.moe && !out.drivers_enabled,
                 "outputs off at the reset: {out:?}"
@@ -176,7 +176,7 @@ fn a_faulting_tick_in_lockstep_turns_the_outputs_off_and_resets() {
     ls.inject(2);
     let s = ls.step(&plant.sensors(), &[]).expect("runs");
     assert!(s.reset, "the handler's reset came in the same step: {s:?}");
-    let out = ls.board.outputs_at_reset.expect("outputs at the reset");
+    let out = s.at_reset.expect("outputs at the reset");
     assert_eq!(out.compare, [0; 3], "{out:?}");
     assert!(!out.moe && !out.drivers_enabled, "{out:?}");
 }
