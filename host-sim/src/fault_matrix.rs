@@ -26,7 +26,7 @@ use crate::faults::{FaultSpec, Kind, DEFAULTS, DEFAULT_START_S};
 use crate::params::Params;
 use crate::record::{RunResult, LATE_WINDOW_S};
 use crate::run::{self, RunSpec, Scenario};
-use delta_link::vboard::BoardStep;
+use delta_link::board::BoardStep;
 use delta_link::LinkSpec;
 
 /// The limits no row may exceed.

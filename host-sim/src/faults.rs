@@ -528,8 +528,8 @@ impl FaultSpec {
         period_s: f64,
         done: &mut [bool],
         released: &mut [bool],
-    ) -> Vec<delta_link::vboard::BoardInjection> {
-        use delta_link::vboard::BoardInjection as I;
+    ) -> Vec<delta_link::board::BoardInjection> {
+        use delta_link::board::BoardInjection as I;
         let mut v = Vec::new();
         for (k, f) in self.faults.iter().enumerate() {
             let what = match f.kind {

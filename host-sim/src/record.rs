@@ -399,7 +399,7 @@ pub struct FaultOutcome {
     /// The board's outputs each tick from the first board injection on
     /// (s after activation; `--link vboard`), the last one the reset's if
     /// the board reset (the run ends there).
-    pub board_steps: Vec<(f64, delta_link::vboard::BoardStep)>,
+    pub board_steps: Vec<(f64, delta_link::board::BoardStep)>,
 }
 
 impl FaultOutcome {

@@ -97,13 +97,13 @@ pub trait DeviceLink {
     }
     /// An injection into the board itself (a faulting or hung tick, the
     /// break input): the lockstep virtual board only.
-    fn inject_board(&mut self, what: crate::vboard::BoardInjection) -> Result<(), LinkError> {
+    fn inject_board(&mut self, what: crate::board::BoardInjection) -> Result<(), LinkError> {
         let _ = what;
         Err(self.unsupported(format!("{}: no board to inject into", self.name())))
     }
     /// The board's outputs over the last tick, where the link sees them
     /// (the lockstep virtual board).
-    fn board_step(&self) -> Option<crate::vboard::BoardStep> {
+    fn board_step(&self) -> Option<crate::board::BoardStep> {
         None
     }
     /// The fault injector on the link's bytes, if there is one.
@@ -205,11 +205,11 @@ impl DeviceLink for WithInjector {
         Some(Arc::clone(&self.plan))
     }
 
-    fn inject_board(&mut self, what: crate::vboard::BoardInjection) -> Result<(), LinkError> {
+    fn inject_board(&mut self, what: crate::board::BoardInjection) -> Result<(), LinkError> {
         self.link.inject_board(what)
     }
 
-    fn board_step(&self) -> Option<crate::vboard::BoardStep> {
+    fn board_step(&self) -> Option<crate::board::BoardStep> {
         self.link.board_step()
     }
 }

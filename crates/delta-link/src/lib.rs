@@ -17,10 +17,12 @@
 //! * [`emulator::Emulator`]: the board's streaming protocol, free running
 //!   on a pseudo-terminal, for applications without a board.
 //! * [`vboard`]: the stm32f407 image on the virtual board (a separate
-//!   process: GPL-2.0 unicorn is never linked here), USART2 on a socket.
+//!   process: GPL-2.0 unicorn is never linked here), USART2 on a socket;
+//!   [`board`]: the board-level outputs and injections such a link has.
 //!
 //! Every failure is a [`LinkError`].
 
+pub mod board;
 pub mod client;
 pub mod clocking;
 pub mod device;
