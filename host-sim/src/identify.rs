@@ -596,6 +596,7 @@ pub fn run(params: &Params, args: &IdentifyArgs, json_out: bool) -> Result<Repor
         "rows": fit.rows,
         "residual_rms_nm": fit.residual_rms_nm,
         "torque_rms_nm": fit.torque_rms_nm,
+        "heating_drift_fraction": fit.heating_drift_fraction,
         "tare_counts": tare,
         "params": rows,
         "measured_lengths_m": measured.leg_params().map(|l| [l.lower_arm_m, l.rod_m]),
@@ -663,8 +664,9 @@ fn report(fit: &Identified, summary: &serde_json::Value) -> String {
     for (j, (ss, n)) in per_joint.iter().enumerate() {
         let _ = writeln!(
             s,
-            "- joint {j}: residual {:.4} N·m RMS over {n} rows",
-            (ss / (*n).max(1) as f64).sqrt()
+            "- joint {j}: residual {:.4} N·m RMS over {n} rows; torque per volt fell {:.2} % during the run (winding heating)",
+            (ss / (*n).max(1) as f64).sqrt(),
+            100.0 * fit.heating_drift_fraction[j]
         );
     }
     s.push_str("\n| parameter | value | std | truth | error |\n|---|---|---|---|---|\n");

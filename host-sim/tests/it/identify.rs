@@ -38,6 +38,12 @@ fn the_nominal_device_is_recovered() {
             assert!(e.std > 0.0 && e.std < 0.05 * e.value.abs(), "{e:?}");
         }
     }
+    // No heating on the nominal device: no drift found.
+    assert!(
+        fit.heating_drift_fraction.iter().all(|d| d.abs() < 0.005),
+        "{:?}",
+        fit.heating_drift_fraction
+    );
     assert!(gravity_check(&measured, &plant, &fit).iter().all(|e| *e < 0.05));
     // The file parses back as a --params file with the identified legs.
     let back = Params::from_toml(&to_toml(&params)).unwrap();
@@ -66,6 +72,25 @@ fn as_built_devices_friction_in_volts_and_gravity_compensation() {
             g.iter().all(|e| *e < 0.15),
             "device {seed}: gravity compensation off by {g:?}"
         );
+        // The windings warm during the run (heating on in every as-built
+        // device): the fit sees α fall, and takes it out of the others.
+        assert!(
+            fit.heating_drift_fraction.iter().all(|d| *d > 0.0 && *d < 0.2),
+            "device {seed}: {:?}",
+            fit.heating_drift_fraction
+        );
+        for leg in 0..3 {
+            let a = Param::Leg(leg, LegParam::TorquePerVolt);
+            let p = Param::Leg(leg, LegParam::JointGravity);
+            let e = rel(
+                fit.get(p).value / fit.get(a).value,
+                truth_of(&plant, p) / truth_of(&plant, a),
+            );
+            assert!(
+                e < 0.05,
+                "device {seed} leg {leg}: joint gravity in volts off by {e}"
+            );
+        }
     }
 }
 
