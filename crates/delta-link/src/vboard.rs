@@ -45,6 +45,21 @@ fn firmware_dir(board: &str) -> PathBuf {
         .join(board)
 }
 
+/// Starts the virtual board `bin` on the image `elf` with `args`, its
+/// stderr collected (for the errors).
+fn spawn(bin: &Path, elf: &Path, args: &[String]) -> Result<(Child, Option<JoinHandle<String>>), LinkError> {
+    let mut child = Process::new(bin)
+        .arg(elf)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| open_err(format!("cannot start {}: {e}", bin.display())))?;
+    let stderr = collect(child.stderr.take());
+    Ok((child, stderr))
+}
+
 fn open_err(reason: String) -> LinkError {
     LinkError::Open {
         link: LINK.into(),
@@ -138,18 +153,11 @@ impl VboardStream {
         let bin = locate_or_build_vboard()?;
         let elf = locate_or_build_image()?;
         let port = free_port(LINK)?;
-        let mut cmd = Process::new(&bin);
-        cmd.arg(&elf).args(["--serve", &port.to_string()]);
+        let mut args = vec!["--serve".to_string(), port.to_string()];
         if let Some(w) = options.host_window_periods {
-            cmd.args(["--host-window", &w.to_string()]);
+            args.extend(["--host-window".to_string(), w.to_string()]);
         }
-        let mut child = cmd
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| open_err(format!("cannot start {}: {e}", bin.display())))?;
-        let stderr = collect(child.stderr.take());
+        let (mut child, stderr) = spawn(&bin, &elf, &args)?;
         // Generous: the boot is ~0.1 s of CPU; a loaded machine may take
         // much longer, and nothing under test is timed here.
         let deadline = Instant::now() + Duration::from_secs(60);
@@ -426,15 +434,7 @@ impl VboardLink {
         let bin = locate_or_build_vboard()?;
         let elf = locate_or_build_image()?;
         let port = free_port(LINK)?;
-        let mut child = Process::new(&bin)
-            .arg(&elf)
-            .args(["--lockstep", &port.to_string()])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| open_err(format!("cannot start {}: {e}", bin.display())))?;
-        let stderr = collect(child.stderr.take());
+        let (child, stderr) = spawn(&bin, &elf, &["--lockstep".to_string(), port.to_string()])?;
         let mut me = Self {
             client: None,
             child: Some(child),
