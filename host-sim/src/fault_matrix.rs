@@ -25,7 +25,7 @@ use crate::error::{HostError, Result};
 use crate::faults::{FaultSpec, Kind, DEFAULTS, DEFAULT_START_S};
 use crate::params::Params;
 use crate::record::{RunResult, LATE_WINDOW_S};
-use crate::run::{self, RunSpec, Scenario};
+use crate::run::{self, RunSpec};
 use delta_link::board::BoardStep;
 use delta_link::LinkSpec;
 
@@ -333,14 +333,9 @@ fn cases(o: &MatrixOptions) -> Result<Vec<Case>> {
 
 fn run_case(c: &Case, o: &MatrixOptions, params: &Params, limits: &MatrixLimits) -> Result<Row> {
     let spec = RunSpec {
-        strategy: c.strategy,
-        scenario: Scenario::Walls,
-        duration_s: o.duration_s,
-        rate_hz: 1000.0,
         seed: o.seed,
-        out: o.out.clone(),
-        progress: false,
         faults: c.spec.clone(),
+        ..RunSpec::walls(c.strategy, o.duration_s, o.out.clone())
     };
     spec.validate()?;
     let mut link = match c.link {

@@ -132,6 +132,22 @@ fn has_position_reference(s: Strategy) -> bool {
 }
 
 impl RunSpec {
+    /// The walls scenario of `strategy` for `duration_s` at 1 kHz into
+    /// `out`: noise seed 1, no progress, no faults (set the fields to
+    /// change them).
+    pub fn walls(strategy: Strategy, duration_s: f64, out: PathBuf) -> Self {
+        Self {
+            strategy,
+            scenario: Scenario::Walls,
+            duration_s,
+            rate_hz: 1000.0,
+            seed: 1,
+            out,
+            progress: false,
+            faults: FaultSpec::default(),
+        }
+    }
+
     /// Checks the duration and the rate (before anything is opened).
     pub fn validate(&self) -> Result<()> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 600.0) {
@@ -851,14 +867,9 @@ pub fn main_job(params: &Params, out: &Path, duration_s: f64, seed: u64) -> Resu
     let mut json = serde_json::Map::new();
     for strategy in MAIN_JOB_STRATEGIES {
         let spec = RunSpec {
-            strategy,
-            scenario: Scenario::Walls,
-            duration_s,
-            rate_hz: 1000.0,
             seed,
-            out: out.join(strategy.name()),
             progress: true,
-            faults: Default::default(),
+            ..RunSpec::walls(strategy, duration_s, out.join(strategy.name()))
         };
         let r = run_one(&spec, params, &LinkSpec::IN_PROCESS)?;
         json.insert(strategy.name().into(), r.summary.to_json());

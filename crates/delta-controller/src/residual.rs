@@ -186,8 +186,6 @@ impl ForceResidual {
     ) -> Self {
         // Rounded to whole ticks (20 ms: 20 ticks at 1 kHz, 160 at 8 kHz).
         let in_ticks = |ms: u32| (ms as f32 * 1.0e-3 / period_s + 0.5) as u32;
-        let ticks = limits.force_model_persistence_ms as f32 * 1.0e-3 / period_s + 0.5;
-        let settle = limits.force_model_settle_ms as f32 * 1.0e-3 / period_s + 0.5;
         Self {
             still_ticks: [0; 3],
             still_min_ticks: in_ticks(limits.encoder_stuck_still_ms),
@@ -195,10 +193,10 @@ impl ForceResidual {
             stuck_threshold_nm: dry_friction_nm
                 .map(|c| limits.encoder_stuck_friction_factor * c + limits.encoder_stuck_margin_nm),
             unexplained_nm: None,
-            settle_ticks: settle as u32,
+            settle_ticks: in_ticks(limits.force_model_settle_ms),
             gain: limits.force_model_bandwidth_rad_per_s * period_s,
             lag: Lag::new(derivative_cutoff_rad_per_s, period_s),
-            persistence_ticks: (ticks as u32).max(1),
+            persistence_ticks: in_ticks(limits.force_model_persistence_ms).max(1),
             running: None,
             residual_n: None,
             leg_mass: [Matrix3::zeros(); 3],

@@ -70,7 +70,9 @@
 //! scaled W is reported: [`excitation_condition_number`] ranks candidate
 //! trajectories by it (Swevers et al., 1997).
 //!
-//! The winding's R rises with its temperature during the run, so α_i is not
+//! The winding's R rises with its temperature during the run (not in the
+//! dissertation, whose motor (6.1.14) has a constant R; the heating is the
+//! I²t model of the controller's thermal limit), so α_i = n K_T/R_i is not
 //! constant: α_i(t) ≈ α_i − δ_i h_i(t), with h_i the I²R losses through the
 //! winding's thermal lag ([`heating_proxy`]). One more unknown per leg, δ_i
 //! (column U_i h_i), takes that drift out of the other parameters; α_i is

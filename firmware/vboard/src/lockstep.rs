@@ -44,7 +44,7 @@ use delta_sim::SimConfig;
 
 use crate::periph::UART_CHAR_CYCLES;
 use crate::plant::{drive, PERIOD_CYCLES};
-use crate::serve::BOOT_PERIODS;
+use crate::serve::{host_hung_up, BOOT_PERIODS};
 use crate::{Board, Injection, Stop};
 
 /// RAM the decimation counter is looked for in (SRAM).
@@ -306,14 +306,7 @@ pub fn serve(board: Board, port: u16, ready: impl FnOnce()) -> Result<u64, Strin
         let mut tag = [0u8; 1];
         match r.read_exact(&mut tag) {
             Ok(()) => {}
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::UnexpectedEof | io::ErrorKind::ConnectionReset
-                ) =>
-            {
-                return Ok(steps)
-            }
+            Err(e) if host_hung_up(&e) => return Ok(steps),
             Err(e) => return Err(io_err(e)),
         }
         let reply: Result<Vec<u8>, LockstepError> = match (tag[0], ls.as_mut()) {

@@ -140,18 +140,20 @@ fn session(
             match write_all(&mut stream, &out) {
                 Ok(()) => stats.sent_bytes += out.len() as u64,
                 // The host hung up.
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        io::ErrorKind::BrokenPipe | io::ErrorKind::ConnectionReset
-                    ) =>
-                {
-                    return Ok(stats)
-                }
+                Err(e) if host_hung_up(&e) => return Ok(stats),
                 Err(e) => return Err(io_err(e)),
             }
         }
     }
+}
+
+/// The host closed its end of the socket: a read at its end, a write to
+/// a closed or reset connection (a normal end of a session, not an error).
+pub(crate) fn host_hung_up(e: &io::Error) -> bool {
+    matches!(
+        e.kind(),
+        io::ErrorKind::UnexpectedEof | io::ErrorKind::BrokenPipe | io::ErrorKind::ConnectionReset
+    )
 }
 
 /// Writes `bytes` on the non-blocking socket (a few bytes per period: the

@@ -26,31 +26,23 @@ fn an_as_built_device_differs_from_the_model_and_summary_has_fault() {
     ]));
     assert!(nominal.get("fault").is_some(), "{nominal}");
     assert!(nominal["fault"].is_null());
-    let drawn = json(&host_sim(&[
-        "--json",
-        "--as-built",
-        "5",
-        "run",
-        "--strategy",
-        "impedance",
-        "--duration",
-        "0.4",
-        "--out",
-        o,
-    ]));
+    let run_device_5 = || {
+        json(&host_sim(&[
+            "--json",
+            "--as-built",
+            "5",
+            "run",
+            "--strategy",
+            "impedance",
+            "--duration",
+            "0.4",
+            "--out",
+            o,
+        ]))
+    };
+    let drawn = run_device_5();
     assert_ne!(nominal["max_penetration_m"], drawn["max_penetration_m"]);
-    let again = json(&host_sim(&[
-        "--json",
-        "--as-built",
-        "5",
-        "run",
-        "--strategy",
-        "impedance",
-        "--duration",
-        "0.4",
-        "--out",
-        o,
-    ]));
+    let again = run_device_5();
     assert_eq!(
         drawn["max_penetration_m"], again["max_penetration_m"],
         "a seed is one device"

@@ -13,7 +13,7 @@ use delta_proto::StateId;
 use host_sim::faults::FaultSpec;
 use host_sim::params::Params;
 use host_sim::record::RunResult;
-use host_sim::run::{self, RunSpec, Scenario};
+use host_sim::run::{self, RunSpec};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("host-sim-faults-{}-{name}", std::process::id()));
@@ -33,14 +33,8 @@ fn simulate_with(params: &Params, strategy: Strategy, duration_s: f64, faults: &
         faults.parse().unwrap()
     };
     let spec = RunSpec {
-        strategy,
-        scenario: Scenario::Walls,
-        duration_s,
-        rate_hz: 1000.0,
-        seed: 1,
-        out: tmp("unused"),
-        progress: false,
         faults,
+        ..RunSpec::walls(strategy, duration_s, tmp("unused"))
     };
     let mut link = run::open_run_link(&LinkSpec::IN_PROCESS, &params, 1000.0, &spec.faults).unwrap();
     let cfg = run::sim_config(&params, 1000.0, 1);

@@ -20,7 +20,7 @@ use delta_proto::{Actuation, Command, StateId, Strategy};
 use delta_sim::{FromActivation, PlantSim, ScriptedPush, SimConfig, Truth, DEFAULT_MAX_STEP_S};
 use host_sim::cpu_time::{Clock, CpuTimer};
 use host_sim::params::Params;
-use host_sim::run::{device_config, sim_config, simulate, RunSpec, Scenario};
+use host_sim::run::{device_config, sim_config, simulate, RunSpec};
 
 /// Reference step, s.
 const FINE_STEP_S: f64 = 2.5e-6;
@@ -130,14 +130,8 @@ fn closed_loop_metrics_against_the_fine_step() {
     let params = Params::default();
     let run = |strategy: Strategy, max_step_s: f64, seed: u64| {
         let spec = RunSpec {
-            strategy,
-            scenario: Scenario::Walls,
-            duration_s: 1.5,
-            rate_hz: 1000.0,
             seed,
-            out: std::env::temp_dir(),
-            progress: false,
-            faults: Default::default(),
+            ..RunSpec::walls(strategy, 1.5, std::env::temp_dir())
         };
         let mut link = InProcess::new(device_config(&params, 1000.0)).unwrap();
         let cfg = SimConfig {

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use delta_link::LinkSpec;
 use delta_proto::Strategy;
 use host_sim::params::Params;
-use host_sim::run::{run_one, RunSpec, Scenario};
+use host_sim::run::{run_one, RunSpec};
 
 /// `key=value` from the firmware report.
 fn report_field(report: &str, line: &str, key: &str) -> u64 {
@@ -27,14 +27,8 @@ fn walls_on_both_links(tag: &str, duration_s: f64, rate_hz: f64) -> (PathBuf, Pa
     let run = |link: LinkSpec| {
         let out = base.join(link.to_string());
         let spec = RunSpec {
-            strategy: Strategy::Impedance,
-            scenario: Scenario::Walls,
-            duration_s,
             rate_hz,
-            seed: 1,
-            out: out.clone(),
-            progress: false,
-            faults: Default::default(),
+            ..RunSpec::walls(Strategy::Impedance, duration_s, out.clone())
         };
         run_one(&spec, &Params::default(), &link).unwrap_or_else(|e| panic!("{link}: {e}"));
         out

@@ -8,21 +8,15 @@ use delta_core::control::Strategy;
 use delta_link::{DeviceLink, InProcess};
 use host_sim::params::Params;
 use host_sim::record::Summary;
-use host_sim::run::{device_config, sim_config, simulate, RunSpec, Scenario};
+use host_sim::run::{device_config, sim_config, simulate, RunSpec};
 
 const RATES_HZ: [f64; 4] = [1000.0, 2000.0, 4000.0, 8000.0];
 
 fn walls(strategy: Strategy, rate_hz: f64) -> Summary {
     let params = Params::default();
     let spec = RunSpec {
-        strategy,
-        scenario: Scenario::Walls,
-        duration_s: 1.5,
         rate_hz,
-        seed: 1,
-        out: std::env::temp_dir(),
-        progress: false,
-        faults: Default::default(),
+        ..RunSpec::walls(strategy, 1.5, std::env::temp_dir())
     };
     let mut link = InProcess::new(device_config(&params, rate_hz)).expect("config");
     // The controller discretises its laws at the tick rate.

@@ -11,22 +11,13 @@ use std::path::{Path, PathBuf};
 use delta_link::LinkSpec;
 use delta_proto::Strategy;
 use host_sim::params::Params;
-use host_sim::run::{run_one, RunSpec, Scenario};
+use host_sim::run::{run_one, RunSpec};
 
 /// The walls run of `strategy` for `duration_s` at 1 kHz on `link` under
 /// `base`.
 fn walls(base: &Path, link: &LinkSpec, strategy: Strategy, duration_s: f64) -> PathBuf {
     let out = base.join(format!("{}-{}", strategy.name(), link));
-    let spec = RunSpec {
-        strategy,
-        scenario: Scenario::Walls,
-        duration_s,
-        rate_hz: 1000.0,
-        seed: 1,
-        out: out.clone(),
-        progress: false,
-        faults: Default::default(),
-    };
+    let spec = RunSpec::walls(strategy, duration_s, out.clone());
     run_one(&spec, &Params::default(), link).unwrap_or_else(|e| panic!("{strategy:?} on {link}: {e}"));
     out
 }

@@ -173,23 +173,12 @@ fn the_unactuated_mechanism_conserves_energy() {
     let mut theta = inverse_kinematics(g, &x0).unwrap();
     let j = jacobian(g, &x0, &theta).unwrap();
     let mut theta_dot = j.try_inverse().unwrap() * V3::new(0.15, -0.1, 0.35);
-    let z = V3::zeros();
-    let acc = |t: &V3, td: &V3| model.forward_dynamics(t, td, &z, &z).unwrap();
     let (k0, u0) = model.energy(&theta, &theta_dot).unwrap();
     let e0 = k0 + u0;
     let dt = 1e-5;
     let mut drift = 0.0f64;
     for _ in 0..5000 {
-        let k1v = theta_dot;
-        let k1a = acc(&theta, &theta_dot);
-        let k2v = theta_dot + k1a * (dt / 2.0);
-        let k2a = acc(&(theta + k1v * (dt / 2.0)), &k2v);
-        let k3v = theta_dot + k2a * (dt / 2.0);
-        let k3a = acc(&(theta + k2v * (dt / 2.0)), &k3v);
-        let k4v = theta_dot + k3a * dt;
-        let k4a = acc(&(theta + k3v * dt), &k4v);
-        theta += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
-        theta_dot += (k1a + k2a * 2.0 + k3a * 2.0 + k4a) * (dt / 6.0);
+        (theta, theta_dot) = crate::dynamics::rk4_step(&model, &theta, &theta_dot, dt);
         let (k, u) = model.energy(&theta, &theta_dot).unwrap();
         drift = drift.max((k + u - e0).abs());
     }

@@ -615,7 +615,7 @@ fn gravity_torques_are_the_gradient_of_the_potential_energy() {
     assert!(g.iter().all(|&v| v < 0.0), "{g:?}");
 }
 
-fn rk4_step(model: &DeltaModel<f64>, theta: &V3, theta_dot: &V3, dt: f64) -> (V3, V3) {
+pub(crate) fn rk4_step(model: &DeltaModel<f64>, theta: &V3, theta_dot: &V3, dt: f64) -> (V3, V3) {
     let z = V3::zeros();
     let acc = |t: &V3, td: &V3| model.forward_dynamics(t, td, &z, &z).unwrap();
     let k1v = *theta_dot;
