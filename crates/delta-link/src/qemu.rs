@@ -102,7 +102,7 @@ pub fn locate_or_build_firmware() -> Result<PathBuf, LinkError> {
 /// target or flag settings; a failure is [`LinkError::Open`] on `link`.
 pub(crate) fn cargo_build_release(dir: &Path, what: &str, link: &str) -> Result<(), LinkError> {
     eprintln!(
-        "host-sim: building {what} (cargo build --release in {})",
+        "delta-haptics: building {what} (cargo build --release in {})",
         dir.display()
     );
     let open_err = |reason: String| LinkError::Open {
