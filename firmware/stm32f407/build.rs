@@ -8,6 +8,8 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=build.rs");
+    // The image's tick rate (`link::TICK_RATE_HZ`, read with option_env!).
+    println!("cargo:rerun-if-env-changed=DELTA_TICK_RATE_HZ");
     println!("cargo:rustc-link-arg-bins=-Tlink.x");
     println!("cargo:rustc-link-arg-bins=-Tdefmt.x");
 }

@@ -588,14 +588,14 @@ fn require_builtin(config: &DeviceConfig, link: &LinkSpec) -> Result<()> {
     if config.tick_rate_hz != builtin.tick_rate_hz {
         let rate = config.tick_rate_hz;
         let whole_us = rate.fract() == 0.0 && 1_000_000 % (rate as u32) == 0;
-        if !matches!(link, LinkSpec::Qemu) {
+        if !matches!(link, LinkSpec::Qemu | LinkSpec::Vboard) {
             return Err(HostError::input(format!(
                 "--link {link} runs at the device's built-in rate: drop --rate-hz"
             )));
         }
         if !whole_us {
             return Err(HostError::input(format!(
-                "--link qemu needs a rate whose period is a whole number of µs (e.g. 1000, 2000, 4000, 8000), got --rate-hz {rate}"
+                "--link {link} needs a rate whose period is a whole number of µs (e.g. 1000, 2000, 4000, 8000), got --rate-hz {rate}"
             )));
         }
     }
@@ -654,15 +654,16 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
     })
 }
 
-/// The stm32f407 image on the virtual board in lockstep with the plant of
-/// a run (`delta_link::vboard::VboardLink`), booted with the sensors of
-/// that plant at power-up (`sim_config(params, rate_hz, seed)`: the board
-/// tares its force sensor on them).
+/// The stm32f407 image built for `rate_hz` on the virtual board in
+/// lockstep with the plant of a run (`delta_link::vboard::VboardLink`),
+/// booted with the sensors of that plant at power-up
+/// (`sim_config(params, rate_hz, seed)`: the board tares its force sensor
+/// on them).
 pub fn open_vboard(params: &Params, rate_hz: f64, seed: u64) -> Result<delta_link::vboard::VboardLink> {
     let config = device_config(params, rate_hz);
     require_builtin(&config, &LinkSpec::Vboard)?;
     let frame = PlantSim::power_up(sim_config(params, rate_hz, seed))?.sensors();
-    Ok(delta_link::vboard::VboardLink::start(&frame)?)
+    Ok(delta_link::vboard::VboardLink::start(&frame, rate_hz as u32)?)
 }
 
 /// Opens the link of a run: with link faults, through a fault injector

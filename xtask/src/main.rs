@@ -26,14 +26,28 @@ fn cargo() -> String {
 /// Runs `cargo ARGS` in `dir` (a firmware board: its own cargo workspace,
 /// with its own target directory), echoing the command when `echo`.
 fn cargo_in(dir: &str, args: &[&str], echo: bool) -> Result<(), String> {
+    cargo_in_env(dir, args, echo, &[])
+}
+
+/// The firmware image of `firmware/stm32f407` built for a tick rate other
+/// than its default 1 kHz: `DELTA_TICK_RATE_HZ=<rate>` into its own target
+/// directory (as `delta_link::vboard::locate_or_build_image_at` builds it).
+const STM32_8KHZ: (&str, &str) = ("8000", "target/tick-8000hz");
+
+/// [`cargo_in`] with environment variables set (`DELTA_TICK_RATE_HZ`, the
+/// firmware's build-time tick rate, is cleared unless given).
+fn cargo_in_env(dir: &str, args: &[&str], echo: bool, envs: &[(&str, &str)]) -> Result<(), String> {
     let cargo = cargo();
     if echo {
-        setup::echo(&format!("    $ (cd {dir} && {cargo} {})", args.join(" ")));
+        let shown: String = envs.iter().map(|(k, v)| format!("{k}={v} ")).collect();
+        setup::echo(&format!("    $ (cd {dir} && {shown}{cargo} {})", args.join(" ")));
     }
     let status = setup::command(&cargo)
         .args(args)
         .current_dir(dir)
         .env_remove("CARGO_TARGET_DIR")
+        .env_remove("DELTA_TICK_RATE_HZ")
+        .envs(envs.iter().copied())
         .status()
         .map_err(|e| format!("cannot start cargo in {dir}: {e}"))?;
     if status.success() {
@@ -78,6 +92,16 @@ fn firmware(board: &str) -> Result<(), String> {
     in_dir(&["clippy", "--release", "--", "-D", "warnings"])?;
     in_dir(&["build", "--release"])?;
     if board == "stm32f407" {
+        let (rate, target) = STM32_8KHZ;
+        say(&format!(
+            "firmware board {board}: the {rate} Hz image (release, {dir}/{target})"
+        ));
+        cargo_in_env(
+            &dir,
+            &["build", "--release", "--target-dir", target],
+            true,
+            &[("DELTA_TICK_RATE_HZ", rate)],
+        )?;
         let host = host_triple()?;
         say(&format!(
             "firmware board {board}: the board's logic crate (delta-board-logic) on the host ({host})"

@@ -41,6 +41,9 @@ const STRATEGIES: [&str; 6] = [
 ];
 const STAGES: [&str; 3] = ["estimation", "law", "output"];
 const BOARDS: [&str; 2] = ["stm32f407", "qemu"];
+/// The key of the STM32 image built for 8 kHz in `flash_bytes` and
+/// `ram_bytes`.
+const STM32_8KHZ_KEY: &str = "stm32f407_8000hz";
 
 /// The targets (instructions, bytes).
 const IMPEDANCE_MAX_INSTRUCTIONS: u64 = 6_000;
@@ -97,10 +100,21 @@ fn note(json: bool, msg: &str) {
 }
 
 fn build_board(board: &str) -> Result<PathBuf, String> {
+    build_board_in(board, "target", &[])
+}
+
+/// The release image of `board` built into `target` with `envs`.
+fn build_board_in(board: &str, target: &str, envs: &[(&str, &str)]) -> Result<PathBuf, String> {
     let dir = format!("firmware/{board}");
-    crate::cargo_in(&dir, &["build", "--release", "--quiet"], false)?;
+    crate::cargo_in_env(
+        &dir,
+        &["build", "--release", "--quiet", "--target-dir", target],
+        false,
+        envs,
+    )?;
     let elf = Path::new(&dir)
-        .join("target/thumbv7em-none-eabihf/release")
+        .join(target)
+        .join("thumbv7em-none-eabihf/release")
         .join(format!("delta-firmware-{board}"));
     if elf.exists() {
         Ok(elf)
@@ -298,6 +312,13 @@ pub fn run(args: &[String]) -> Result<(), String> {
         sizes.insert(board, (f, r));
         elves.insert(board, elf);
     }
+    // The STM32 image built for 8 kHz (its own flash and RAM: the ADC
+    // buffer and the PWM follow the rate).
+    let (rate, target) = crate::STM32_8KHZ;
+    let elf8 = build_board_in("stm32f407", target, &[("DELTA_TICK_RATE_HZ", rate)])?;
+    let (f8, r8) = elf_sizes(&elf8)?;
+    flash.insert(STM32_8KHZ_KEY.into(), json!(f8));
+    ram.insert(STM32_8KHZ_KEY.into(), json!(r8));
     let out = std::env::temp_dir().join(format!("delta-mcu-bench-{}", std::process::id()));
     let mut strategies = serde_json::Map::new();
     let mut stack = 0u64;
@@ -416,6 +437,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
             println!("{board:<10} flash {f} B, static RAM {r} B (includes the tick-statistics buffers of the report)");
         }
     }
+    println!(
+        "stm32f407 built for 8 kHz (DELTA_TICK_RATE_HZ=8000): flash {f8} B (≤ {FLASH_MAX_B}: {}), static RAM {r8} B (≤ {RAM_MAX_B}: {})",
+        if f8 <= FLASH_MAX_B { "met" } else { "MISSED" },
+        if r8 <= RAM_MAX_B { "met" } else { "MISSED" }
+    );
     match soft {
         Some(v) if v.is_empty() => println!("soft-float double calls in the QEMU image: none"),
         Some(v) => println!(

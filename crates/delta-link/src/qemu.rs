@@ -99,10 +99,24 @@ pub fn locate_or_build_firmware() -> Result<PathBuf, LinkError> {
 
 /// Runs `cargo build --release` in the cargo workspace `dir` (noted on
 /// stderr as building `what`), with the caller's cargo and none of its
-/// target or flag settings; a failure is [`LinkError::Open`] on `link`.
+/// target, flag or tick-rate settings; a failure is [`LinkError::Open`] on
+/// `link`.
 pub(crate) fn cargo_build_release(dir: &Path, what: &str, link: &str) -> Result<(), LinkError> {
+    cargo_build_release_with(dir, what, link, &[], &[])
+}
+
+/// [`cargo_build_release`] with more arguments and environment variables.
+pub(crate) fn cargo_build_release_with(
+    dir: &Path,
+    what: &str,
+    link: &str,
+    args: &[&str],
+    envs: &[(&str, &str)],
+) -> Result<(), LinkError> {
+    let shown: String = envs.iter().map(|(k, v)| format!("{k}={v} ")).collect();
     eprintln!(
-        "delta-haptics: building {what} (cargo build --release in {})",
+        "delta-haptics: building {what} ({shown}cargo build --release{} in {})",
+        args.iter().map(|a| format!(" {a}")).collect::<String>(),
         dir.display()
     );
     let open_err = |reason: String| LinkError::Open {
@@ -112,11 +126,14 @@ pub(crate) fn cargo_build_release(dir: &Path, what: &str, link: &str) -> Result<
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Process::new(cargo)
         .args(["build", "--release"])
+        .args(args)
         .current_dir(dir)
         .env_remove("CARGO_TARGET_DIR")
         .env_remove("CARGO_BUILD_TARGET")
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .env_remove("DELTA_TICK_RATE_HZ")
+        .envs(envs.iter().copied())
         .stdout(Stdio::null())
         .status()
         .map_err(|e| open_err(format!("cannot run cargo to build {what}: {e}")))?;

@@ -30,7 +30,7 @@ use crate::board::{BoardInjection, BoardStep, OutputsAtReset};
 use crate::client::{Client, ClientOptions, TickReply, Transport};
 use crate::device::DeviceLink;
 use crate::error::LinkError;
-use crate::qemu::{cargo_build_release, collect, free_port};
+use crate::qemu::{cargo_build_release, cargo_build_release_with, collect, free_port};
 
 /// The link's name.
 pub const LINK: &str = "vboard";
@@ -102,15 +102,52 @@ pub fn locate_or_build_vboard() -> Result<PathBuf, LinkError> {
     )
 }
 
+/// The board image's rate when none is asked for, Hz (the image's
+/// `link::TICK_RATE_HZ` without `DELTA_TICK_RATE_HZ`).
+pub const DEFAULT_RATE_HZ: u32 = 1000;
+
 /// The board image (`DELTA_VBOARD_ELF`, or the release build of
-/// `firmware/stm32f407`).
+/// `firmware/stm32f407`) at [`DEFAULT_RATE_HZ`].
 pub fn locate_or_build_image() -> Result<PathBuf, LinkError> {
-    locate(
-        "DELTA_VBOARD_ELF",
-        "stm32f407",
-        "target/thumbv7em-none-eabihf/release/delta-firmware-stm32f407",
-        "the stm32f407 firmware",
-    )
+    locate_or_build_image_at(DEFAULT_RATE_HZ)
+}
+
+/// The board image ticking at `rate_hz`: `DELTA_VBOARD_ELF` when set (its
+/// rate is checked when it answers `Hello`), else the release build of
+/// `firmware/stm32f407`, for a rate other than [`DEFAULT_RATE_HZ`] with
+/// `DELTA_TICK_RATE_HZ=<rate>` into `target/tick-<rate>hz` (so that the
+/// images of two rates do not replace each other).
+pub fn locate_or_build_image_at(rate_hz: u32) -> Result<PathBuf, LinkError> {
+    if rate_hz == DEFAULT_RATE_HZ || std::env::var_os("DELTA_VBOARD_ELF").is_some() {
+        return locate(
+            "DELTA_VBOARD_ELF",
+            "stm32f407",
+            "target/thumbv7em-none-eabihf/release/delta-firmware-stm32f407",
+            "the stm32f407 firmware",
+        );
+    }
+    let dir = firmware_dir("stm32f407");
+    let target = format!("target/tick-{rate_hz}hz");
+    let rate = rate_hz.to_string();
+    let what = format!("the stm32f407 firmware at {rate_hz} Hz");
+    cargo_build_release_with(
+        &dir,
+        &what,
+        LINK,
+        &["--target-dir", &target],
+        &[("DELTA_TICK_RATE_HZ", &rate)],
+    )?;
+    let path = dir
+        .join(&target)
+        .join("thumbv7em-none-eabihf/release/delta-firmware-stm32f407");
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(open_err(format!(
+            "the build of {what} did not produce {}",
+            path.display()
+        )))
+    }
 }
 
 /// Settings of a [`VboardStream`].
@@ -427,12 +464,14 @@ pub struct VboardLink {
 }
 
 impl VboardLink {
-    /// Builds what is missing, starts `delta-vboard --lockstep`, boots the
+    /// Builds what is missing, starts `delta-vboard --lockstep` on the
+    /// image ticking at `rate_hz` ([`locate_or_build_image_at`]), boots the
     /// board with its sensors at `boot_frame` (the host plant's at
-    /// power-up) and opens the session.
-    pub fn start(boot_frame: &delta_proto::SensorFrame) -> Result<Self, LinkError> {
+    /// power-up) and opens the session; an image that reports another rate
+    /// in its `HelloReply` is [`LinkError::Open`].
+    pub fn start(boot_frame: &delta_proto::SensorFrame, rate_hz: u32) -> Result<Self, LinkError> {
         let bin = locate_or_build_vboard()?;
-        let elf = locate_or_build_image()?;
+        let elf = locate_or_build_image_at(rate_hz)?;
         let port = free_port(LINK)?;
         let (child, stderr) = spawn(&bin, &elf, &["--lockstep".to_string(), port.to_string()])?;
         let mut me = Self {
@@ -479,6 +518,17 @@ impl VboardLink {
                 },
                 LINK,
             )
+        });
+        let opened = opened.and_then(|client| {
+            let reported = client.info().tick_rate_hz;
+            if reported == rate_hz {
+                Ok(client)
+            } else {
+                Err(open_err(format!(
+                    "the board image {} ticks at {reported} Hz, not the {rate_hz} Hz asked for",
+                    elf.display()
+                )))
+            }
         });
         match opened {
             Ok(client) => {

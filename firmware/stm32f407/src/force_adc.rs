@@ -13,8 +13,9 @@
 //! * DMA (CR2 DMA = 1, DDS = 1: requests continue after the last transfer,
 //!   §13.8.1 "Using the DMA") into a circular buffer of
 //!   [`SCANS_PER_TICK`] scans on DMA2 stream 0; each tick averages the
-//!   whole buffer: ×20 oversampling, a 1 ms boxcar (zeros at 1, 2, … kHz:
-//!   it also removes what the 1 kHz tick would alias).
+//!   whole buffer, a boxcar of one tick (zeros at multiples of the tick
+//!   rate: it also removes what the tick would alias): ×20 oversampling at
+//!   1 kHz, ×3 at 8 kHz (24 kHz PWM).
 //! * Health, per tick: the stream's half/full-transfer flags show new
 //!   scans (two per tick); an ADC overrun (SR OVR) or a DMA transfer error
 //!   stops the DMA requests (§13.8.1), and the converter and stream are

@@ -94,14 +94,16 @@ pub type Mono = stm32f4xx_hal::timer::MonoTimerUs<pac::TIM5>;
 /// planner copy, prepare, commit), so a local Home is refused where the
 /// host's would be (Active, Fault); it is logged, not acknowledged (it has
 /// no sequence number).
-pub const HOME_BUTTON_HOLD_TICKS: u32 = 500;
+pub const HOME_BUTTON_HOLD_TICKS: u32 = HOME_BUTTON_HOLD_MS * link::TICK_RATE_HZ / 1000;
+/// [`HOME_BUTTON_HOLD_TICKS`] in ms.
+pub const HOME_BUTTON_HOLD_MS: u32 = 500;
 
 /// Ticks without a new force scan before the force ADC counts as stalled
 /// (two scans buffers complete per tick when it runs).
 pub const FORCE_STALE_TICKS: u32 = 3;
 
-/// Buffers (ticks) averaged by the boot tare of the force sensor.
-pub const TARE_BUFFERS: u16 = 64;
+/// Buffers (ticks) averaged by the boot tare of the force sensor: 64 ms.
+pub const TARE_BUFFERS: u16 = (64 * link::TICK_RATE_HZ / 1000) as u16;
 
 #[rtic::app(device = stm32f4xx_hal::pac, peripherals = true, dispatchers = [SPI2, SPI3])]
 mod app {
@@ -124,7 +126,7 @@ mod app {
     use stm32f4xx_hal::prelude::*;
     use stm32f4xx_hal::rcc::{Enable, Reset};
 
-    use super::{pac, Mono, FORCE_STALE_TICKS, HOME_BUTTON_HOLD_TICKS, TARE_BUFFERS};
+    use super::{pac, Mono, FORCE_STALE_TICKS, HOME_BUTTON_HOLD_MS, HOME_BUTTON_HOLD_TICKS, TARE_BUFFERS};
     use crate::clocks::{self, Source};
     use crate::dma::{IntoController, Stream};
     use crate::encoders::LegEncoder;
@@ -464,12 +466,12 @@ mod app {
             link::FIRMWARE_VERSION,
             TICK_RATE_HZ,
             pins::LINK_BAUD,
-            Interface::Uart.telemetry_decimation(),
+            Interface::Uart.telemetry_decimation(TICK_RATE_HZ),
             usb_link::VID,
             usb_link::PID,
             if usb.is_some() { "on" } else { "off" },
-            Interface::Usb.telemetry_decimation(),
-            HOME_BUTTON_HOLD_TICKS
+            Interface::Usb.telemetry_decimation(TICK_RATE_HZ),
+            HOME_BUTTON_HOLD_MS
         );
 
         (
@@ -591,7 +593,9 @@ mod app {
         if let Some(sample) = ident {
             send_or_count(&mut t.out, DeviceMsg::Identification(sample));
         }
-        if t.decimation.due(HOST_PORT.get().telemetry_decimation()) {
+        if t.decimation
+            .due(HOST_PORT.get().telemetry_decimation(TICK_RATE_HZ))
+        {
             if let Some(state) = haptic {
                 send_or_count(&mut t.out, DeviceMsg::State(state));
             }

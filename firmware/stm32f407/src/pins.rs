@@ -59,7 +59,10 @@
 //! are fine with them too. Inputs are 5 V tolerant (FT pins) except PC1,
 //! PC2, PC4 (analog, 3.3 V max).
 
+use delta_board_logic::timing::pwm_frequency_hz;
 use stm32f4xx_hal::gpio::{self, Analog, Input, Output, PinState, PushPull, Speed};
+
+use crate::link::TICK_RATE_HZ;
 
 /// Direction pin of an H-bridge (port E, number erased so the three motors
 /// share one type).
@@ -100,9 +103,12 @@ pub type UsbPowerSwitch = gpio::PC0<Output<PushPull>>;
 /// TIM1 channel (1-4) of each leg's PWM: legs 0, 1, 2 on CH4, CH2, CH3.
 pub const PWM_CHANNEL: [usize; 3] = [4, 2, 3];
 
-/// PWM frequency of the H-bridges, Hz: 20 kHz, above hearing. TIM1 counts
-/// up and down at the 168 MHz APB2 timer clock, so the duty has 4200 steps.
-pub const PWM_FREQUENCY_HZ: u32 = 20_000;
+/// PWM frequency of the H-bridges, Hz: 20 kHz (above hearing) at a tick of
+/// 1, 2 or 4 kHz, 24 kHz at 8 kHz (a whole number of PWM periods per tick:
+/// `delta_board_logic::timing::pwm_frequency_hz`). TIM1 counts up and down
+/// at the 168 MHz APB2 timer clock, so the duty has 4200 steps at 20 kHz,
+/// 3500 at 24 kHz.
+pub const PWM_FREQUENCY_HZ: u32 = pwm_frequency_hz(TICK_RATE_HZ);
 
 /// Link baud rate (8N1).
 pub const LINK_BAUD: u32 = 115_200;

@@ -2,7 +2,7 @@
 //! input (RM0090 §17 "Advanced-control timers (TIM1&TIM8)").
 //!
 //! * Centre-aligned mode 1 (CR1 CMS = 01, §17.3.2): the counter runs
-//!   0 → ARR → 0 at the 168 MHz timer clock, ARR = 4200 for 20 kHz. The
+//!   0 → ARR → 0 at the 168 MHz timer clock, ARR = 4200 for 20 kHz (3500 for the 24 kHz of an 8 kHz build). The
 //!   legs' channels (CH4, CH2, CH3) are in PWM mode 1 (OCxM = 110,
 //!   §17.3.10), active while CNT < CCRx: every pulse is centred on the
 //!   counter's valley (CNT = 0), whatever its width.

@@ -16,13 +16,20 @@
 //! QEMU links, and nothing depends on the host's speed: a run is a
 //! function of the image and the host's inputs.
 //!
+//! **The image's rate.** The period is the one the image set on TIM7
+//! ([`crate::periph::Peripherals::tick_period_cycles`]): 168 000 cycles
+//! for a 1 kHz image, 21 000 for an 8 kHz one (`DELTA_TICK_RATE_HZ=8000`).
+//! The boot steps 1 ms at a time until its last [`WATCH_PERIODS`]-or-more
+//! periods, which are the image's.
+//!
 //! **Telemetry every tick.** The image streams telemetry on its UART every
-//! 20th tick (`delta_board_logic::interface::UART_TELEMETRY_DECIMATION`).
-//! A lockstep host needs every tick's: before each step the harness sets
-//! the tick's decimation counter (`delta_board_logic::interface::Decimator`,
-//! a word of the image's RAM found at boot as the only word that counts
-//! 0..19 once per tick) so that the record is due, as a debug probe could.
-//! The image itself is not changed.
+//! D-th tick, D = `delta_board_logic::interface::Interface::Uart`'s
+//! decimation at its rate (20 at 1 kHz, 160 at 8 kHz). A lockstep host
+//! needs every tick's: before each step the harness sets the tick's
+//! decimation counter (`delta_board_logic::interface::Decimator`, a word
+//! of the image's RAM found at boot as the only word that counts 0..D-1
+//! once per tick, wrapping at least once) so that the record is due, as a
+//! debug probe could. The image itself is not changed.
 //!
 //! **Wire format** (little-endian). Host to board: `B` frame (boot with
 //! these sensor readings, before anything else), `R` u16 n, n bytes (to
@@ -39,20 +46,20 @@
 use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::net::TcpListener;
 
+use delta_board_logic::interface::Interface;
 use delta_proto::{Actuation, SensorFrame};
 use delta_sim::SimConfig;
 
-use crate::periph::UART_CHAR_CYCLES;
+use crate::periph::{CORE_HZ, UART_CHAR_CYCLES};
 use crate::plant::{drive, PERIOD_CYCLES};
 use crate::serve::{host_hung_up, BOOT_PERIODS};
 use crate::{Board, Injection, Stop};
 
 /// RAM the decimation counter is looked for in (SRAM).
 const SRAM: (u32, usize) = (0x2000_0000, 128 << 10);
-/// Periods of the boot the counter is watched over.
-const WATCH_PERIODS: usize = 60;
-/// The image's UART telemetry decimation.
-const DECIMATION: u32 = 20;
+/// Periods of the boot the counter is watched over, at least (and over
+/// two of its cycles and a tick).
+pub const WATCH_PERIODS: u64 = 60;
 /// The longest a drain runs with the board busy and the UART silent,
 /// characters (a task that never ends: a hung tick).
 const BUSY_CHARS: u32 = 8;
@@ -62,19 +69,38 @@ const BUSY_CHARS: u32 = 8;
 pub enum LockstepError {
     /// The core locked up.
     Board(Stop),
-    /// Not exactly one word of RAM counts the decimation (the image changed).
-    Decimator(usize),
+    /// Not exactly one word of RAM counts the decimation (the image
+    /// changed): how many did, of the image's period (cycles) and
+    /// decimation.
+    Decimator {
+        /// Words found.
+        found: usize,
+        /// The image's control period, core cycles.
+        period_cycles: u64,
+        /// The decimation looked for.
+        decimation: u32,
+    },
+    /// The image had not started its tick (TIM7) by the end of the boot.
+    NoTick,
 }
 
 impl std::fmt::Display for LockstepError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             LockstepError::Board(s) => write!(f, "the virtual board stopped: {s:?}"),
-            LockstepError::Decimator(n) => write!(
+            LockstepError::Decimator {
+                found,
+                period_cycles,
+                decimation,
+            } => write!(
                 f,
-                "found {n} words of RAM counting the telemetry decimation, not one: \
-                 the image's tick is not what the harness knows"
+                "found {found} words of RAM counting the telemetry decimation (0..{decimation} once \
+                 per period of {period_cycles} cycles), not one: the image's tick is not what the \
+                 harness knows"
             ),
+            LockstepError::NoTick => {
+                write!(f, "the image did not start its tick timer (TIM7) during the boot")
+            }
         }
     }
 }
@@ -106,6 +132,13 @@ pub struct Lockstep {
     /// The virtual board.
     pub board: Board,
     decimator: u32,
+    /// The image's UART telemetry decimation at its rate.
+    decimation: u32,
+    /// The image's control period, core cycles.
+    period_cycles: u64,
+    /// Where in the period the plant is stepped (see the module docs),
+    /// timer-clock cycles modulo the period.
+    sample_at: u64,
     duty_full_scale: i16,
 }
 
@@ -124,38 +157,56 @@ impl Lockstep {
     /// sent meanwhile.
     pub fn boot(mut board: Board, frame: &SensorFrame) -> Result<(Self, Vec<u8>), LockstepError> {
         present(&mut board, frame);
-        let watch_from = BOOT_PERIODS as usize - WATCH_PERIODS;
-        let mut seen: Vec<Vec<u8>> = Vec::with_capacity(WATCH_PERIODS);
-        for k in 0..BOOT_PERIODS as usize {
-            let mid = next_mid(&mut board);
+        for _ in 0..BOOT_PERIODS - WATCH_PERIODS {
+            let mid = next_sample(&mut board, PERIOD_CYCLES, PERIOD_CYCLES / 2);
             board.run_until(mid).map_err(LockstepError::Board)?;
-            if k >= watch_from {
-                seen.push(board.peek_bytes(SRAM.0, SRAM.1));
-            }
         }
-        let word =
-            |snap: &[u8], i: usize| u32::from_le_bytes([snap[i], snap[i + 1], snap[i + 2], snap[i + 3]]);
-        let found: Vec<u32> = (0..SRAM.1)
+        let p = board.periph();
+        let (period_cycles, phase) = p
+            .tick_period_cycles()
+            .zip(p.tick_phase_cycles())
+            .ok_or(LockstepError::NoTick)?;
+        let sample_at = (phase + period_cycles * 7 / 8) % period_cycles;
+        let decimation = Interface::Uart.telemetry_decimation((CORE_HZ / period_cycles) as u32);
+        let first = next_sample(&mut board, period_cycles, sample_at);
+        board.run_until(first).map_err(LockstepError::Board)?;
+        // The counter's words: below D at first, then +1 mod D every tick.
+        let word = |b: &[u8], i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+        let mut last = board.peek_bytes(SRAM.0, SRAM.1);
+        let mut found: Vec<usize> = (0..SRAM.1)
             .step_by(4)
-            .filter(|&i| {
-                seen.windows(2).all(|w| {
-                    let (a, b) = (word(&w[0], i), word(&w[1], i));
-                    a < DECIMATION && b == (a + 1) % DECIMATION
-                })
-            })
-            .map(|i| SRAM.0 + i as u32)
+            .filter(|&i| word(&last, i) < decimation)
             .collect();
+        for _ in 0..WATCH_PERIODS.max(2 * u64::from(decimation) + 1) {
+            let mid = next_sample(&mut board, period_cycles, sample_at);
+            board.run_until(mid).map_err(LockstepError::Board)?;
+            let now = board.peek_bytes(SRAM.0, SRAM.1);
+            found.retain(|&i| word(&now, i) == (word(&last, i) + 1) % decimation);
+            last = now;
+        }
         if found.len() != 1 {
-            return Err(LockstepError::Decimator(found.len()));
+            return Err(LockstepError::Decimator {
+                found: found.len(),
+                period_cycles,
+                decimation,
+            });
         }
         let mut me = Self {
             board,
-            decimator: found[0],
+            decimator: SRAM.0 + found[0] as u32,
+            decimation,
+            period_cycles,
+            sample_at,
             duty_full_scale: SimConfig::default().spec.duty_full_scale,
         };
         me.board.set_hold(true);
         let sent = me.drain()?;
         Ok((me, sent))
+    }
+
+    /// The control period of the image, core cycles.
+    pub fn period_cycles(&self) -> u64 {
+        self.period_cycles
     }
 
     /// Where the decimation counter is.
@@ -195,12 +246,12 @@ impl Lockstep {
     pub fn step(&mut self, frame: &SensorFrame, rx: &[u8]) -> Result<Step, LockstepError> {
         let mut sent = if rx.is_empty() { Vec::new() } else { self.uart(rx)? };
         present(&mut self.board, frame);
-        self.board.poke(self.decimator, DECIMATION - 1);
+        self.board.poke(self.decimator, self.decimation - 1);
         let (before, _) = self.board.tick_instructions();
         let resets = self.board.resets;
         self.board.outputs_at_reset = None;
         self.board.set_hold(false);
-        let mid = next_mid(&mut self.board);
+        let mid = next_sample(&mut self.board, self.period_cycles, self.sample_at);
         self.board.run_until(mid).map_err(LockstepError::Board)?;
         self.board.set_hold(true);
         let out = self.board.periph().outputs();
@@ -231,15 +282,15 @@ impl Lockstep {
     }
 }
 
-/// The core cycle of the next period's middle in the timers' time (the
-/// board's clocks not held).
-fn next_mid(board: &mut Board) -> u64 {
+/// The core cycle of the next point `at` (< `period`) of a period of
+/// `period` cycles in the timers' time (the board's clocks not held).
+fn next_sample(board: &mut Board, period: u64, at: u64) -> u64 {
     let t = board.periph().timer_cycles();
-    let mut mid = (t / PERIOD_CYCLES) * PERIOD_CYCLES + PERIOD_CYCLES / 2;
-    if mid <= t {
-        mid += PERIOD_CYCLES;
+    let mut next = (t / period) * period + at;
+    if next <= t {
+        next += period;
     }
-    board.cycles() + (mid - t)
+    board.cycles() + (next - t)
 }
 
 fn read_frame(r: &mut impl Read) -> io::Result<SensorFrame> {

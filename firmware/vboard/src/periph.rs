@@ -18,11 +18,6 @@ pub const UART_CHAR_CYCLES: u64 = CORE_HZ * 10 / 115_200;
 /// Core cycles per LSI period / IWDG prescaler 4 (32 kHz LSI).
 const LSI_CYCLES: u64 = CORE_HZ / 32_000;
 
-/// Longest delay of an ADC scan's DMA transfer behind its trigger, cycles
-/// (1 ms: the firmware reads the scans once per 1 ms tick, and every
-/// slice end moves the scans due by then, so a tick sees all of them).
-pub const SCAN_BATCH_CYCLES: u64 = CORE_HZ / 1000;
-
 /// What the board's inputs read: the plant's sensors and the switches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Inputs {
@@ -955,6 +950,19 @@ impl Peripherals {
         }
     }
 
+    /// Longest delay of an ADC scan's DMA transfer behind its trigger,
+    /// cycles: the time the scans take to fill the stream's buffer once
+    /// (its items over the conversions of a scan, PWM periods: one tick of
+    /// the image, 1 ms at 1 kHz, 125 µs at 8 kHz). The firmware reads the
+    /// buffer once per tick (and its boot tare polls the transfer-complete
+    /// flag once per buffer); every slice end moves the scans due by then,
+    /// so a tick sees all of them and each buffer raises its flag.
+    fn scan_batch_cycles(&self) -> u64 {
+        let items = u64::from(self.dma_items[ADC_DMA.0 * 8 + ADC_DMA.1].max(1));
+        let scans = (items / self.inputs.force_adc.len() as u64).max(1);
+        scans * self.pwm_period_cycles()
+    }
+
     /// The PWM period (centre-aligned: up and down, 2 × ARR counts).
     fn pwm_period_cycles(&self) -> u64 {
         2 * self.tim_arr(0).max(1) * self.tim_divisor(0)
@@ -1057,8 +1065,10 @@ impl Peripherals {
             return uart;
         }
         // ADC scans raise no interrupt (the firmware polls the stream's
-        // flags): they are moved in batches, at most SCAN_BATCH_CYCLES late.
-        let scans = self.scan_due().map(|c| c.max(self.cycles) + SCAN_BATCH_CYCLES);
+        // flags): they are moved in batches, at most a batch late.
+        let scans = self
+            .scan_due()
+            .map(|c| c.max(self.cycles) + self.scan_batch_cycles());
         let mut next = uart.into_iter().chain(scans).min();
         for t in [Tim::T5 as usize, Tim::T7 as usize] {
             next = next.into_iter().chain(self.tim_next(t)).min();
@@ -1077,6 +1087,26 @@ impl Peripherals {
                 .min();
         }
         next
+    }
+
+    /// The control period the image set on TIM7 (its tick), core cycles:
+    /// (PSC + 1)(ARR + 1) timer clocks of the APB1 timer clock
+    /// (RM0090 §20.3.2); `None` before TIM7 runs (CR1 CEN).
+    pub fn tick_period_cycles(&self) -> Option<u64> {
+        let t = Tim::T7 as usize;
+        (self.read_raw(self.map.tim_cr1[t]) & self.f.cen != 0)
+            .then(|| self.tim_divisor(t) * (self.tim_arr(t) + 1))
+    }
+
+    /// Where in its period TIM7 overflows (the tick starts), in the timer
+    /// clocks' time modulo [`Peripherals::tick_period_cycles`]; `None`
+    /// before TIM7 runs.
+    pub fn tick_phase_cycles(&self) -> Option<u64> {
+        let t = Tim::T7 as usize;
+        let period = self.tick_period_cycles()?;
+        let (c0, n0) = self.tim_origin[t];
+        let origin = i128::from(c0) - i128::from(n0 * self.tim_divisor(t));
+        Some(origin.rem_euclid(i128::from(period)) as u64)
     }
 
     /// The timer clocks' time, core cycles: those run less those held

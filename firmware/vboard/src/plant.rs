@@ -1,7 +1,9 @@
 //! The plant in the loop: `delta-sim`'s plant wired to the virtual board's
 //! pins, stepped in lockstep with the board's core cycles.
 //!
-//! **Coupling (per control period of 1 ms = 168 000 core cycles).** The
+//! **Coupling (per control period of 1 ms = 168 000 core cycles: the plant
+//! loop runs 1 kHz images; `--lockstep` takes the period from the image's
+//! TIM7, `crate::lockstep`).** The
 //! board's TIM7 tick reads TIM2/3/8 and the force scans and writes TIM1's
 //! compare registers within its first ~25 µs. At the middle of each period
 //! the loop reads the outputs (compare, direction pins, MOE, driver enable),
@@ -39,6 +41,8 @@ pub enum PlantLoopError {
     Frame(ProtoError),
     /// The board did not reach the state a script waits for.
     Timeout(&'static str),
+    /// The image ticks at this rate, Hz, not the plant loop's 1 kHz.
+    Rate(u64),
 }
 
 impl std::fmt::Display for PlantLoopError {
@@ -48,13 +52,20 @@ impl std::fmt::Display for PlantLoopError {
             PlantLoopError::Plant(e) => write!(f, "the plant failed: {e}"),
             PlantLoopError::Frame(e) => write!(f, "the board sent an undecodable frame: {e}"),
             PlantLoopError::Timeout(what) => write!(f, "the board did not {what}"),
+            PlantLoopError::Rate(hz) => write!(
+                f,
+                "the image ticks at {hz} Hz and this plant loop steps at 1 kHz: run it with \
+                 --lockstep (`host-sim run --link vboard --rate-hz {hz}`)"
+            ),
         }
     }
 }
 
 impl std::error::Error for PlantLoopError {}
 
-/// Cycles per control period at the board's 1 kHz tick.
+/// Cycles per control period at a 1 kHz tick: the plant loop's period (its
+/// plant steps at 1 kHz), and the step of a lockstep boot until the image
+/// has started its tick.
 pub const PERIOD_CYCLES: u64 = CORE_HZ / 1000;
 
 /// The board and its plant.
@@ -150,6 +161,10 @@ impl PlantLoop {
     /// Runs `periods` control periods with `user` on the handle.
     pub fn run<U: User + ?Sized>(&mut self, periods: u64, user: &mut U) -> Result<(), PlantLoopError> {
         for _ in 0..periods {
+            match self.board.periph().tick_period_cycles() {
+                Some(p) if p != PERIOD_CYCLES => return Err(PlantLoopError::Rate(CORE_HZ / p)),
+                _ => {}
+            }
             let mid = (self.board.cycles() / PERIOD_CYCLES) * PERIOD_CYCLES + PERIOD_CYCLES / 2;
             let mid = if mid <= self.board.cycles() {
                 mid + PERIOD_CYCLES

@@ -11,16 +11,17 @@
 //! `Hello`.
 //!
 //! **Decimation per port.** The UART sends one telemetry (and `State`)
-//! record every [`UART_TELEMETRY_DECIMATION`] ticks (50 Hz at 1 kHz: a
-//! record is ≈ 110 bytes, 10 ms at 115 200 Bd); USB full speed carries one
-//! every tick ([`USB_TELEMETRY_DECIMATION`]).
+//! record at [`UART_TELEMETRY_HZ`] (every 20th tick at 1 kHz, every 160th
+//! at 8 kHz: a record is ≈ 110 bytes, 10 ms at 115 200 Bd); USB full speed
+//! carries one at [`USB_TELEMETRY_HZ`] (every tick at 1 kHz, every 8th at
+//! 8 kHz) ([`Interface::telemetry_decimation`]).
 
 use core::sync::atomic::{AtomicU8, Ordering};
 
-/// Ticks per telemetry record on the UART: 1 kHz / 20 = 50 Hz.
-pub const UART_TELEMETRY_DECIMATION: u32 = 20;
-/// Ticks per telemetry record on USB: every tick (1 kHz).
-pub const USB_TELEMETRY_DECIMATION: u32 = 1;
+/// Telemetry records per second on the UART, at most: 50 Hz.
+pub const UART_TELEMETRY_HZ: u32 = 50;
+/// Telemetry records per second on USB, at most: 1 kHz.
+pub const USB_TELEMETRY_HZ: u32 = 1000;
 
 /// One of the board's links to the host.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,11 +33,19 @@ pub enum Interface {
 }
 
 impl Interface {
-    /// Ticks per telemetry record on this port.
-    pub const fn telemetry_decimation(self) -> u32 {
-        match self {
-            Interface::Uart => UART_TELEMETRY_DECIMATION,
-            Interface::Usb => USB_TELEMETRY_DECIMATION,
+    /// Ticks per telemetry record on this port at a tick of
+    /// `tick_rate_hz`: the port's records per second at most
+    /// ([`UART_TELEMETRY_HZ`], [`USB_TELEMETRY_HZ`]), at least one tick.
+    pub const fn telemetry_decimation(self, tick_rate_hz: u32) -> u32 {
+        let hz = match self {
+            Interface::Uart => UART_TELEMETRY_HZ,
+            Interface::Usb => USB_TELEMETRY_HZ,
+        };
+        let every = tick_rate_hz / hz;
+        if every == 0 {
+            1
+        } else {
+            every
         }
     }
 
@@ -143,26 +152,31 @@ mod tests {
 
     #[test]
     fn decimation_follows_the_port() {
-        let mut d = Decimator::new();
-        // 1 s of ticks on each port.
-        assert_eq!(
-            records_in(1000, &mut d, Interface::Uart.telemetry_decimation()),
-            50
-        );
-        assert_eq!(
-            records_in(1000, &mut d, Interface::Usb.telemetry_decimation()),
-            1000
-        );
-        assert_eq!(
-            records_in(1000, &mut d, Interface::Uart.telemetry_decimation()),
-            50
-        );
+        // 1 s of ticks on each port, at 1 and 8 kHz: 50 records a second
+        // on the UART, 1000 on USB.
+        for rate in [1000, 8000] {
+            let mut d = Decimator::new();
+            for (port, records) in [
+                (Interface::Uart, 50),
+                (Interface::Usb, 1000),
+                (Interface::Uart, 50),
+            ] {
+                assert_eq!(
+                    records_in(rate, &mut d, port.telemetry_decimation(rate)),
+                    records,
+                    "{port:?} at {rate} Hz"
+                );
+            }
+        }
+        assert_eq!(Interface::Uart.telemetry_decimation(8000), 160);
+        assert_eq!(Interface::Usb.telemetry_decimation(500), 1, "at least one tick");
     }
 
     #[test]
     fn uart_records_are_evenly_spaced_and_a_switch_to_usb_is_immediate() {
         let mut d = Decimator::new();
-        let due: std::vec::Vec<bool> = (0..45).map(|_| d.due(UART_TELEMETRY_DECIMATION)).collect();
+        let uart = Interface::Uart.telemetry_decimation(1000);
+        let due: std::vec::Vec<bool> = (0..45).map(|_| d.due(uart)).collect();
         let at: std::vec::Vec<usize> = due
             .iter()
             .enumerate()
@@ -171,8 +185,9 @@ mod tests {
             .collect();
         assert_eq!(at, [19, 39]);
         // 5 ticks into the next UART period: USB sends at the next tick.
-        assert!(d.due(USB_TELEMETRY_DECIMATION));
-        assert!(d.due(USB_TELEMETRY_DECIMATION));
+        let usb = Interface::Usb.telemetry_decimation(1000);
+        assert!(d.due(usb));
+        assert!(d.due(usb));
     }
 
     #[test]

@@ -1,4 +1,51 @@
-//! Timer periods and the USART baud divider, computed at compile time.
+//! Timer periods and the USART baud divider, computed at compile time,
+//! and the build-time tick rate they follow.
+
+/// The lowest PWM frequency of the H-bridges, Hz: 20 kHz, above hearing.
+pub const MIN_PWM_HZ: u32 = 20_000;
+
+/// The PWM frequency for a control tick of `tick_rate_hz`, Hz: the smallest
+/// whole multiple of the tick rate at or above [`MIN_PWM_HZ`], so that every
+/// tick holds a whole number of PWM periods, i.e. of force-ADC scans (one
+/// per period, averaged per tick): 20 kHz at 1, 2, 4 and 5 kHz, 24 kHz at
+/// 8 kHz. `tick_rate_hz` 0 gives 0 (no PWM: `centre_aligned_arr` refuses it).
+pub const fn pwm_frequency_hz(tick_rate_hz: u32) -> u32 {
+    if tick_rate_hz == 0 {
+        return 0;
+    }
+    MIN_PWM_HZ.div_ceil(tick_rate_hz) * tick_rate_hz
+}
+
+/// A rate written in decimal digits, Hz (the build-time
+/// `DELTA_TICK_RATE_HZ`); `None` unless it is digits only, fits a `u32`
+/// and is not zero.
+pub const fn parse_hz(text: &str) -> Option<u32> {
+    let b = text.as_bytes();
+    if b.is_empty() {
+        return None;
+    }
+    let mut v: u32 = 0;
+    let mut i = 0;
+    while i < b.len() {
+        let d = b[i];
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        v = match v.checked_mul(10) {
+            Some(x) => match x.checked_add((d - b'0') as u32) {
+                Some(y) => y,
+                None => return None,
+            },
+            None => return None,
+        };
+        i += 1;
+    }
+    if v == 0 {
+        None
+    } else {
+        Some(v)
+    }
+}
 
 /// TIMx_ARR of a centre-aligned PWM (TIMx_CR1 CMS ≠ 00: the counter runs
 /// 0 → ARR → 0, so one period is 2·ARR timer clocks; RM0090 §17.3.2
@@ -58,8 +105,40 @@ mod tests {
     }
 
     #[test]
+    fn the_pwm_holds_a_whole_number_of_periods_per_tick() {
+        for (tick, pwm) in [
+            (1000, 20_000),
+            (2000, 20_000),
+            (4000, 20_000),
+            (8000, 24_000),
+            (3000, 21_000),
+        ] {
+            assert_eq!(pwm_frequency_hz(tick), pwm, "{tick} Hz");
+            assert!(pwm_frequency_hz(tick).is_multiple_of(tick));
+        }
+        assert_eq!(pwm_frequency_hz(0), 0);
+        assert_eq!(pwm_frequency_hz(30_000), 30_000);
+        // 24 kHz from 168 MHz: 3500 duty steps.
+        assert_eq!(
+            centre_aligned_arr(168_000_000, pwm_frequency_hz(8000)),
+            Some(3500)
+        );
+    }
+
+    #[test]
+    fn rates_parse_from_decimal_digits_only() {
+        assert_eq!(parse_hz("1000"), Some(1000));
+        assert_eq!(parse_hz("8000"), Some(8000));
+        assert_eq!(parse_hz("4294967295"), Some(u32::MAX));
+        for bad in ["", "0", "8 kHz", "-1", "1e3", "4294967296", " 8000"] {
+            assert_eq!(parse_hz(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
     fn the_tick_timer_counts_microseconds() {
         assert_eq!(microsecond_timer(84_000_000, 1000), Some((83, 999)));
+        assert_eq!(microsecond_timer(84_000_000, 8000), Some((83, 124)));
         assert_eq!(microsecond_timer(84_500_000, 1000), None);
         assert_eq!(microsecond_timer(84_000_000, 3), None);
     }
