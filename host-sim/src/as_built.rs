@@ -92,8 +92,11 @@ pub fn draw_as_built(nominal: &Params, seed: u64) -> Params {
 
 /// The simulated device of `--plant FILE` and/or `--as-built SEED`
 /// (`controller_file`: the `--params` file the plant file is read over),
-/// or `None` for the controller's model. Errors name the file and the key.
-/// Offline, before any run starts.
+/// or `None` for the controller's model. `--as-built SEED` draws around
+/// the plant file's device, else around the built-in nominal device, never
+/// around `--params` alone: device SEED is the same device whatever the
+/// controller runs (its identified file, for one). Errors name the file and
+/// the key. Offline, before any run starts.
 pub fn load_plant(
     file: Option<&Path>,
     as_built_seed: Option<u64>,
@@ -107,7 +110,7 @@ pub fn load_plant(
         (base, Some(seed)) => {
             let nominal = match base {
                 Some(b) => b,
-                None => Params::load(controller_file)?,
+                None => Params::default(),
             };
             Some(draw_as_built(&nominal, seed))
         }
@@ -181,6 +184,22 @@ mod tests {
         assert!(a.as_built.winding_heating);
         assert!(!a.model().geometry.is_symmetric());
         assert_eq!(load_plant(None, None, None).unwrap().map(|p| p.motor), None);
+    }
+
+    #[test]
+    fn a_seed_is_the_same_device_whatever_the_controller_runs() {
+        // An identified file (other masses, frictions, legs) as --params.
+        let controller = tmp(
+            "identified.toml",
+            "[inertia]\nplatform_mass_kg = 0.5\n[motor]\ndry_friction_nm = 0.01\n[[legs]]\nrod_m = 0.0905\n[[legs]]\n[[legs]]\n",
+        );
+        let alone = load_plant(None, Some(7), None).unwrap().unwrap();
+        let beside = load_plant(None, Some(7), Some(&controller)).unwrap().unwrap();
+        assert_eq!(sim_config_of(&alone, 1000.0, 1), sim_config_of(&beside, 1000.0, 1));
+        // With a plant file, around that file's device (read over --params).
+        let plant = tmp("design.toml", "[inertia]\nplatform_mass_kg = 0.2\n");
+        let around = load_plant(Some(&plant), Some(7), Some(&controller)).unwrap().unwrap();
+        assert_ne!(sim_config_of(&around, 1000.0, 1), sim_config_of(&alone, 1000.0, 1));
     }
 
     #[test]

@@ -72,8 +72,8 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "FILE.toml")]
     pub plant: Option<PathBuf>,
     /// The simulated device drawn from the build tolerances with this seed
-    /// (around --plant's device if given, else the controller's model); see
-    /// docs/as-built.md.
+    /// (around --plant's device if given, else the built-in nominal device,
+    /// whatever --params says: a seed is one device); see docs/as-built.md.
     #[arg(long = "as-built", global = true, value_name = "SEED")]
     pub as_built: Option<u64>,
     /// What to do; without a subcommand, the main job: the walls scenario for

@@ -19,6 +19,10 @@
 //! for every strategy after homing, with the plant in the loop (median and
 //! max of 1000 ticks; the image is built for 1 kHz). Skipped with the reason
 //! when the virtual board cannot be built (it needs libclang-dev and cmake).
+//! The image built for 8 kHz (`DELTA_TICK_RATE_HZ=8000`, into
+//! `target/tick-8000hz`) is sized too (`flash_bytes.stm32f407_8000hz`,
+//! `ram_bytes.stm32f407_8000hz`); its ticks are measured by the 8 kHz
+//! walls runs of `host-sim/tests/it/vboard.rs` (docs/virtual-board.md).
 //!
 //! When an objdump (`llvm-objdump`, `rust-objdump`, `arm-none-eabi-objdump`)
 //! is on PATH it also lists the functions of the QEMU image that call a
