@@ -195,11 +195,19 @@ mod tests {
         );
         let alone = load_plant(None, Some(7), None).unwrap().unwrap();
         let beside = load_plant(None, Some(7), Some(&controller)).unwrap().unwrap();
-        assert_eq!(sim_config_of(&alone, 1000.0, 1), sim_config_of(&beside, 1000.0, 1));
+        assert_eq!(
+            sim_config_of(&alone, 1000.0, 1),
+            sim_config_of(&beside, 1000.0, 1)
+        );
         // With a plant file, around that file's device (read over --params).
         let plant = tmp("design.toml", "[inertia]\nplatform_mass_kg = 0.2\n");
-        let around = load_plant(Some(&plant), Some(7), Some(&controller)).unwrap().unwrap();
-        assert_ne!(sim_config_of(&around, 1000.0, 1), sim_config_of(&alone, 1000.0, 1));
+        let around = load_plant(Some(&plant), Some(7), Some(&controller))
+            .unwrap()
+            .unwrap();
+        assert_ne!(
+            sim_config_of(&around, 1000.0, 1),
+            sim_config_of(&alone, 1000.0, 1)
+        );
     }
 
     #[test]
