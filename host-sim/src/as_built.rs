@@ -106,15 +106,9 @@ pub fn load_plant(
         Some(f) => Some(plant_from_file(f, controller_file)?),
         None => None,
     };
-    Ok(match (base, as_built_seed) {
-        (base, Some(seed)) => {
-            let nominal = match base {
-                Some(b) => b,
-                None => Params::default(),
-            };
-            Some(draw_as_built(&nominal, seed))
-        }
-        (base, None) => base,
+    Ok(match as_built_seed {
+        Some(seed) => Some(draw_as_built(&base.unwrap_or_default(), seed)),
+        None => base,
     })
 }
 
