@@ -163,8 +163,9 @@ pub struct FaultsArgs {
     /// Skip the QEMU runs of the link faults (in-process only).
     #[arg(long)]
     pub no_qemu: bool,
-    /// Skip the board fault rows on the virtual board (`board-panic`,
-    /// `board-hang`, `break-input` over `--link vboard`).
+    /// Skip the rows on the virtual board (the board faults `board-panic`,
+    /// `board-hang`, `break-input`, and the link faults but the host stall,
+    /// over `--link vboard`).
     #[arg(long)]
     pub no_vboard: bool,
     /// Seed of the sensor noise and of the random link faults.

@@ -11,7 +11,10 @@
 //! The board faults (`board-panic`, `board-hang`, `break-input`) run on
 //! the release image on the lockstep virtual board (`--link vboard`), for
 //! the first strategy, unless `--no-vboard`; each row also checks the
-//! board's own criterion ([`board_criterion`], the `board_ok` key).
+//! board's own criterion ([`board_criterion`], the `board_ok` key). So do
+//! the link faults of the first strategy, but the host stall (the lockstep
+//! board would tick on without the plant's sensors): on the board's own
+//! UART, through a fault injector on its bytes.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -318,6 +321,11 @@ fn cases(o: &MatrixOptions) -> Result<Vec<Case>> {
             if o.qemu && n == 0 && kind.is_link() {
                 links.push(LinkSpec::Qemu);
             }
+            // And on the board's own UART (the virtual board), but for a
+            // host stall (the board would tick on without the plant).
+            if o.vboard && n == 0 && kind.is_link() && !matches!(kind, Kind::Stall(_)) {
+                links.push(LinkSpec::Vboard);
+            }
             for link in links {
                 cases.push(Case {
                     fault: name,
@@ -340,9 +348,7 @@ fn run_case(c: &Case, o: &MatrixOptions, params: &Params, limits: &MatrixLimits)
     spec.validate()?;
     let mut link = match c.link {
         // Booted with the run's plant at power-up (its seed).
-        LinkSpec::Vboard if !c.spec.has_link_faults() => {
-            Box::new(run::open_vboard(params, spec.rate_hz, o.seed)?)
-        }
+        LinkSpec::Vboard => Box::new(run::open_vboard_with(params, spec.rate_hz, o.seed, &c.spec)?),
         _ => run::open_run_link(&c.link, params, spec.rate_hz, &c.spec)?,
     };
     let cfg = run::sim_config(params, spec.rate_hz, spec.seed);

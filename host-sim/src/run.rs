@@ -660,10 +660,34 @@ pub fn open_link(link: &LinkSpec, params: &Params, rate_hz: f64) -> Result<Box<d
 /// (`sim_config(params, rate_hz, seed)`: the board tares its force sensor
 /// on them).
 pub fn open_vboard(params: &Params, rate_hz: f64, seed: u64) -> Result<delta_link::vboard::VboardLink> {
+    open_vboard_with(params, rate_hz, seed, &FaultSpec::default())
+}
+
+/// [`open_vboard`] for a run with `faults`: with a fault injector on the
+/// board's UART when they include link faults (a host stall is refused: the
+/// board would tick on without the plant's sensors).
+pub fn open_vboard_with(
+    params: &Params,
+    rate_hz: f64,
+    seed: u64,
+    faults: &FaultSpec,
+) -> Result<delta_link::vboard::VboardLink> {
+    use delta_link::vboard::VboardLink;
     let config = device_config(params, rate_hz);
     require_builtin(&config, &LinkSpec::Vboard)?;
+    if faults.has_stall() {
+        return Err(HostError::input(format!(
+            "--faults {faults}: a host stall is not injected on --link vboard (the board would \
+             tick on without the plant's sensors); use --link in-process or qemu"
+        )));
+    }
     let frame = PlantSim::power_up(sim_config(params, rate_hz, seed))?.sensors();
-    Ok(delta_link::vboard::VboardLink::start(&frame, rate_hz as u32)?)
+    let rate = rate_hz as u32;
+    Ok(if faults.has_link_faults() {
+        VboardLink::start_with_link_faults(&frame, rate)?
+    } else {
+        VboardLink::start(&frame, rate)?
+    })
 }
 
 /// Opens the link of a run: with link faults, through a fault injector
@@ -730,8 +754,9 @@ pub fn open_run_link(
                 plan,
             }))
         }
+        LinkSpec::Vboard => Ok(Box::new(open_vboard_with(params, rate_hz, 0, faults)?)),
         other => Err(HostError::input(format!(
-            "--faults {faults}: link faults are injected on --link in-process or qemu, not {other}"
+            "--faults {faults}: link faults are injected on --link in-process, qemu or vboard, not {other}"
         ))),
     }
 }
@@ -781,9 +806,7 @@ pub fn run_one(spec: &RunSpec, params: &Params, link_spec: &LinkSpec) -> Result<
     prepare_output_dir(&spec.out)?;
     let mut link: Box<dyn DeviceLink> = match link_spec {
         // Booted with this run's plant at power-up (its noise seed).
-        LinkSpec::Vboard if !spec.faults.has_link_faults() => {
-            Box::new(open_vboard(params, spec.rate_hz, spec.seed)?)
-        }
+        LinkSpec::Vboard => Box::new(open_vboard_with(params, spec.rate_hz, spec.seed, &spec.faults)?),
         _ => open_run_link(link_spec, params, spec.rate_hz, &spec.faults)?,
     };
     let cfg = sim_config(params, spec.rate_hz, spec.seed);

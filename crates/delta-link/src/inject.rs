@@ -219,8 +219,14 @@ fn flip(b: u8) -> u8 {
     }
 }
 
-impl<S: Write> Write for FaultInjector<S> {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+impl<S> FaultInjector<S> {
+    /// The host → device bytes `buf` with the plan's faults applied: what
+    /// reaches the device (complete frames; the bytes of a frame not yet
+    /// complete wait for its end). For a transport that takes the host's
+    /// bytes another way than [`Write`] (the lockstep virtual board's
+    /// step).
+    pub fn filter_tx(&mut self, buf: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
         for &b in buf {
             self.pending.push(b);
             if b != 0 {
@@ -247,8 +253,17 @@ impl<S: Write> Write for FaultInjector<S> {
                 }
             }
             let frame = plan.random_tx(frame);
-            drop(plan);
-            self.inner.write_all(&frame)?;
+            out.extend(frame);
+        }
+        out
+    }
+}
+
+impl<S: Write> Write for FaultInjector<S> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let out = self.filter_tx(buf);
+        if !out.is_empty() {
+            self.inner.write_all(&out)?;
         }
         Ok(buf.len())
     }

@@ -23,6 +23,7 @@ use std::io::{self, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command as Process, Stdio};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -30,6 +31,7 @@ use crate::board::{BoardInjection, BoardStep, OutputsAtReset};
 use crate::client::{Client, ClientOptions, TickReply, Transport};
 use crate::device::DeviceLink;
 use crate::error::LinkError;
+use crate::inject::{FaultInjector, Plan};
 use crate::qemu::{cargo_build_release, cargo_build_release_with, collect, free_port};
 
 /// The link's name.
@@ -443,7 +445,10 @@ impl Transport for LockstepPort {
 /// every tick). Nothing depends on the host's speed.
 #[derive(Debug)]
 pub struct VboardLink {
-    client: Option<Client<LockstepPort>>,
+    client: Option<Client<FaultInjector<LockstepPort>>>,
+    /// The plan of the injector on the host's bytes, when link faults
+    /// are injected ([`VboardLink::start_with_link_faults`]).
+    plan: Option<Arc<Mutex<Plan>>>,
     child: Option<Child>,
     stderr: Option<JoinHandle<String>>,
     info: crate::client::DeviceInfo,
@@ -461,6 +466,8 @@ pub struct VboardLink {
     /// sends them, never returns).
     last_telemetry: Option<delta_proto::Telemetry>,
     hung: bool,
+    /// Steps whose telemetry record was lost on the link (link faults).
+    telemetry_lost: u64,
 }
 
 impl VboardLink {
@@ -470,12 +477,33 @@ impl VboardLink {
     /// power-up) and opens the session; an image that reports another rate
     /// in its `HelloReply` is [`LinkError::Open`].
     pub fn start(boot_frame: &delta_proto::SensorFrame, rate_hz: u32) -> Result<Self, LinkError> {
+        Self::open(boot_frame, rate_hz, false)
+    }
+
+    /// [`VboardLink::start`] with a fault injector on the host's bytes
+    /// (both ways, the heartbeat of every step included), its plan given by
+    /// [`DeviceLink::injector`]: the link faults of `host-sim run --faults`
+    /// on the board's own UART. The client retransmits up to 20 times (a
+    /// lost frame costs no time: the board answers between two ticks).
+    pub fn start_with_link_faults(
+        boot_frame: &delta_proto::SensorFrame,
+        rate_hz: u32,
+    ) -> Result<Self, LinkError> {
+        Self::open(boot_frame, rate_hz, true)
+    }
+
+    fn open(
+        boot_frame: &delta_proto::SensorFrame,
+        rate_hz: u32,
+        link_faults: bool,
+    ) -> Result<Self, LinkError> {
         let bin = locate_or_build_vboard()?;
         let elf = locate_or_build_image_at(rate_hz)?;
         let port = free_port(LINK)?;
         let (child, stderr) = spawn(&bin, &elf, &["--lockstep".to_string(), port.to_string()])?;
         let mut me = Self {
             client: None,
+            plan: None,
             child: Some(child),
             stderr,
             info: crate::client::DeviceInfo::UNKNOWN,
@@ -486,6 +514,7 @@ impl VboardLink {
             tick_instructions: Vec::new(),
             last_telemetry: None,
             hung: false,
+            telemetry_lost: 0,
         };
         // Generous: nothing under test is timed here.
         let deadline = Instant::now() + Duration::from_secs(60);
@@ -510,10 +539,17 @@ impl VboardLink {
             rx: std::collections::VecDeque::new(),
         };
         let opened = port.boot(boot_frame).and_then(|()| {
+            let (port, plan) = FaultInjector::new(port);
+            me.plan = link_faults.then_some(plan);
             Client::connect(
                 port,
                 ClientOptions {
                     reply_timeout: Duration::from_secs(2),
+                    max_attempts: if link_faults {
+                        20
+                    } else {
+                        ClientOptions::default().max_attempts
+                    },
                     ..ClientOptions::default()
                 },
                 LINK,
@@ -548,7 +584,7 @@ impl VboardLink {
         }
     }
 
-    fn client(&mut self) -> Result<&mut Client<LockstepPort>, LinkError> {
+    fn client(&mut self) -> Result<&mut Client<FaultInjector<LockstepPort>>, LinkError> {
         self.client
             .as_mut()
             .ok_or_else(|| LinkError::Closed { link: LINK.into() })
@@ -557,7 +593,7 @@ impl VboardLink {
     /// An injection into the board (see [`BoardInjection`]).
     pub fn inject(&mut self, what: BoardInjection) -> Result<(), LinkError> {
         self.hung |= what == BoardInjection::Hang;
-        self.client()?.stream_mut().inject(what)
+        self.client()?.stream_mut().inner_mut().inject(what)
     }
 
     /// Hangs up and collects the board's exit status and stderr.
@@ -591,7 +627,10 @@ impl DeviceLink for VboardLink {
     fn tick(&mut self, _now_us: u64, frame: &delta_proto::SensorFrame) -> Result<TickReply, LinkError> {
         let keepalive = std::mem::take(&mut self.keepalive);
         let client = self.client()?;
-        let step = client.stream_mut().step(frame, &keepalive);
+        // The heartbeat through the injector, as the host's other frames.
+        let stream = client.stream_mut();
+        let rx = stream.filter_tx(&keepalive);
+        let step = stream.inner_mut().step(frame, &rx);
         self.keepalive = keepalive;
         let step = step?;
         self.steps += 1;
@@ -612,7 +651,10 @@ impl DeviceLink for VboardLink {
         if telemetry.is_some_and(|t| t.state == delta_proto::StateId::Active) {
             self.tick_instructions.push(step.tick_instructions);
         }
-        if self.hung && telemetry.is_none() {
+        if telemetry.is_none() && (self.hung || self.plan.is_some()) {
+            // A hung tick sends none; under link faults the record may be
+            // lost on the way (counted): the last one stands in.
+            self.telemetry_lost += u64::from(!self.hung);
             telemetry = self.last_telemetry;
         }
         self.last_telemetry = telemetry;
@@ -640,6 +682,10 @@ impl DeviceLink for VboardLink {
 
     fn board_step(&self) -> Option<BoardStep> {
         self.last_step
+    }
+
+    fn injector(&self) -> Option<Arc<Mutex<Plan>>> {
+        self.plan.clone()
     }
 
     fn info(&self) -> crate::client::DeviceInfo {
@@ -671,7 +717,7 @@ impl DeviceLink for VboardLink {
     }
 
     fn link_errors(&self) -> u64 {
-        self.client.as_ref().map_or(0, |c| c.stats().total())
+        self.client.as_ref().map_or(0, |c| c.stats().total()) + self.telemetry_lost
     }
 
     fn stats(&self) -> Option<crate::client::LinkStats> {

@@ -178,7 +178,11 @@ fn run_faults_is_checked_before_anything_runs_and_reported() {
     // Link faults need a link with a protocol session.
     let o = run(&["--link", "serial:/dev/null", "--faults", "loss"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("in-process or qemu"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("in-process, qemu or vboard"));
+    // A host stall is not injected on the virtual board (before it starts).
+    let o = run(&["--link", "vboard", "--faults", "stall"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("host stall is not injected on --link vboard"));
     // A faulty run writes what the faults did into summary.json.
     let o = run(&["--out", dir, "--faults", "force-saturation:2@0.5+0.1"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -215,7 +219,17 @@ fn the_matrix_stays_within_its_limits() {
     );
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 1 + host_sim::faults::DEFAULTS.len());
+    // One row per fault in process (the board faults on the virtual board
+    // instead), and the link faults but the host stall again on the board's
+    // own UART (the virtual board).
+    let vboard_link_rows = host_sim::faults::DEFAULTS
+        .iter()
+        .filter(|k| k.is_link() && k.name() != "stall")
+        .count();
+    assert_eq!(
+        rows.len(),
+        1 + host_sim::faults::DEFAULTS.len() + vboard_link_rows
+    );
     for r in rows {
         for key in [
             "fault",
@@ -264,6 +278,22 @@ fn the_matrix_stays_within_its_limits() {
         assert_eq!(r["within_limits"], true, "{r}");
     }
     assert!(row("board-hang")["detect_ms"].as_f64().unwrap() <= 3.0);
+    // The link faults on the board's UART: within the limits (above);
+    // loss, corruption and a lost command detected there too
+    // (retransmissions, lost records, the board's undecodable frames). A
+    // duplicated or reordered heartbeat (the only frame a lockstep tick
+    // sends over the UART: the sensors go to the pins) changes nothing and
+    // is not seen.
+    let on_vboard: Vec<_> = rows
+        .iter()
+        .filter(|r| r["link"] == "vboard" && !r["fault"].as_str().unwrap().starts_with("board-"))
+        .filter(|r| r["fault"] != "break-input")
+        .collect();
+    assert_eq!(on_vboard.len(), vboard_link_rows, "{on_vboard:?}");
+    for caught in ["loss", "corrupt", "command-lost"] {
+        let r = on_vboard.iter().find(|r| r["fault"] == caught).unwrap();
+        assert_eq!(r["detected"], true, "{r}");
+    }
     assert!(out.join("faults.txt").exists() && out.join("faults.json").exists());
 }
 
