@@ -6,8 +6,9 @@
 //!
 //! **Time.** The timer clocks (TIM1-8: the control tick, the monotonic,
 //! the PWM and its ADC trigger; and the IWDG) run only inside a host step,
-//! one control period of 168 000 cycles each (a period's middle to the
-//! next's, the TIM7 tick at its start; see `crate::plant`). Between steps
+//! one control period each (168 000 cycles at 1 kHz; from 7/8 of a period
+//! after a TIM7 overflow to 7/8 after the next: the tick and the tasks it
+//! spawns run at the period's start and are done by then). Between steps
 //! they are held ([`crate::periph::Peripherals::set_hold`]) while the core,
 //! USART2 and its DMA run on at 115 200 Bd: the host's frames arrive, the
 //! board's tasks answer them and the UART sends what they queued, until
@@ -153,7 +154,7 @@ fn present(board: &mut Board, frame: &SensorFrame) {
 impl Lockstep {
     /// Boots `board` for [`BOOT_PERIODS`] with the sensors at `frame`
     /// (the host's plant at power-up), finds the decimation counter, and
-    /// holds the timers at the middle of a period. Returns what USART2
+    /// holds the timers at 7/8 of a period after a tick. Returns what USART2
     /// sent meanwhile.
     pub fn boot(mut board: Board, frame: &SensorFrame) -> Result<(Self, Vec<u8>), LockstepError> {
         present(&mut board, frame);
