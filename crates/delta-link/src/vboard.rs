@@ -32,7 +32,7 @@ use crate::client::{Client, ClientOptions, TickReply, Transport};
 use crate::device::DeviceLink;
 use crate::error::LinkError;
 use crate::inject::{FaultInjector, Plan};
-use crate::qemu::{cargo_build_release, cargo_build_release_with, collect, free_port};
+use crate::qemu::{cargo_build_release_with, collect, free_port};
 
 /// The link's name.
 pub const LINK: &str = "vboard";
@@ -80,8 +80,20 @@ fn locate(var: &str, board: &str, built: &str, what: &str) -> Result<PathBuf, Li
             Err(open_err(format!("{var}={} is not a file", p.display())))
         };
     }
+    build(board, built, what, &[], &[])
+}
+
+/// `built` after `cargo build --release ARGS` with `envs` in
+/// `firmware/<board>`.
+fn build(
+    board: &str,
+    built: &str,
+    what: &str,
+    args: &[&str],
+    envs: &[(&str, &str)],
+) -> Result<PathBuf, LinkError> {
     let dir = firmware_dir(board);
-    cargo_build_release(&dir, what, LINK)?;
+    cargo_build_release_with(&dir, what, LINK, args, envs)?;
     let path = dir.join(built);
     if path.is_file() {
         Ok(path)
@@ -128,28 +140,14 @@ pub fn locate_or_build_image_at(rate_hz: u32) -> Result<PathBuf, LinkError> {
             "the stm32f407 firmware",
         );
     }
-    let dir = firmware_dir("stm32f407");
     let target = format!("target/tick-{rate_hz}hz");
-    let rate = rate_hz.to_string();
-    let what = format!("the stm32f407 firmware at {rate_hz} Hz");
-    cargo_build_release_with(
-        &dir,
-        &what,
-        LINK,
+    build(
+        "stm32f407",
+        &format!("{target}/thumbv7em-none-eabihf/release/delta-firmware-stm32f407"),
+        &format!("the stm32f407 firmware at {rate_hz} Hz"),
         &["--target-dir", &target],
-        &[("DELTA_TICK_RATE_HZ", &rate)],
-    )?;
-    let path = dir
-        .join(&target)
-        .join("thumbv7em-none-eabihf/release/delta-firmware-stm32f407");
-    if path.is_file() {
-        Ok(path)
-    } else {
-        Err(open_err(format!(
-            "the build of {what} did not produce {}",
-            path.display()
-        )))
-    }
+        &[("DELTA_TICK_RATE_HZ", &rate_hz.to_string())],
+    )
 }
 
 /// Settings of a [`VboardStream`].
