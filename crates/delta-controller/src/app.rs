@@ -871,14 +871,21 @@ impl App {
         let cmd = controller
             .step(&est.measurement, dt)
             .map_err(FaultKind::Control)?;
-        let friction_v = match strategy {
-            Strategy::Impedance | Strategy::Admittance | Strategy::Force | Strategy::Modal => {
-                self.friction_v(&est.measurement)
+        let m = &est.measurement;
+        // The friction compensation, and the impedance strategy's joint stops.
+        let added_v = match strategy {
+            Strategy::Impedance => {
+                self.friction_v(m)
+                    + self
+                        .config
+                        .stops
+                        .voltage_v(&m.configuration.theta_rad, &m.theta_dot_rad_per_s)
             }
+            Strategy::Admittance | Strategy::Force | Strategy::Modal => self.friction_v(m),
             _ => Vector3::zeros(),
         };
         Ok(Step {
-            voltage_v: cmd.voltage_v + friction_v,
+            voltage_v: cmd.voltage_v + added_v,
             reference_x_m: cmd.reference_x_m,
             reference_force_n: cmd.reference_force_n,
             passivity_dissipated_j: cmd.passivity_dissipated_j,

@@ -13,6 +13,7 @@ use delta_proto::{DeviceSpec, SpecError};
 use crate::force_command::ForceCommandConfig;
 use crate::friction::FrictionCompensation;
 use crate::identify::IdentifyConfig;
+use crate::joint_stops::JointStops;
 use crate::limits::Limits;
 
 /// How [`App::tick`](crate::App::tick) learns that a tick started late
@@ -171,6 +172,9 @@ pub struct Config {
     /// disabled; `host-sim` enables it when `--params` gives per-leg
     /// friction, e.g. `identified.toml`).
     pub friction: FrictionCompensation,
+    /// The rendered joint stops of the impedance strategy
+    /// ([`crate::joint_stops`]; default [`JointStops::of_device`]).
+    pub stops: JointStops,
 }
 
 impl Default for Config {
@@ -254,6 +258,7 @@ impl Config {
             force_command: ForceCommandConfig::default(),
             identify: IdentifyConfig::default(),
             friction: FrictionCompensation::of_motor(&spec.motor),
+            stops: JointStops::of_device(&spec, &model, &control),
         }
     }
 
@@ -296,6 +301,7 @@ impl Config {
         )?;
         self.force_command.validate()?;
         self.friction.validate()?;
+        self.stops.validate()?;
         if !self.identify.is_valid() {
             return Err(Invalid::new("identify", Requirement::Positive).into());
         }
