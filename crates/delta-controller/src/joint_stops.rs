@@ -7,10 +7,10 @@
 //! ([`crate::friction`]) the device is close to a free mass, and an
 //! unopposed hand accelerates it until a joint strikes a mechanical stop.
 //! In the walls scenario (section 7.1: +0.3 N along X from 1 s, no wall
-//! along X), the calibrated as-built devices reach 150-200 mm/s and 49 of
-//! 50 hit the upper stop [`delta_proto::DeviceSpec::upper_stop_rad`]. Two
-//! also hit the lower stop. The hand feels the impact as a force spike:
-//! 1.4 N on as-built device 47, 0.05 N RMS of ripple over its contact. The
+//! along X), the calibrated as-built devices reach 130-200 mm/s. 27 of 50
+//! strike an upper stop ([`delta_proto::DeviceSpec::upper_stop_rad`]) and
+//! 2 a lower stop. The hand feels the impact as a force spike: 1.4 N on
+//! as-built device 47, 0.0502 N RMS of ripple over its contact. The
 //! admittance, force and modal strategies already bound their motion: their
 //! reference lives in the virtual mass's workspace box
 //! ([`delta_core::environment::VirtualMassParams::workspace`]), with
@@ -42,8 +42,8 @@
 //!   impedance ripple is 0.025, 0.030, 0.029 and 0.025 N for w = 0.03,
 //!   0.05, 0.1 and 0.15 rad, and 0.030 N with C = 0 at w = 0.1.
 //!
-//! Control tick: per leg two compares, four multiplies and adds, one
-//! clamp; one division (1/w); no allocation.
+//! Control tick: per leg two compares; in a zone two multiplies, two
+//! adds and a max; one division (C/w); no allocation.
 
 use delta_core::control::ControlParams;
 use delta_core::dynamics::DeltaModel;
@@ -93,15 +93,15 @@ impl JointStops {
     /// Checks the ranges: a zone > 0 that fits twice between the stops,
     /// K, C ≥ 0. Offline.
     pub fn validate(&self) -> Result<(), Invalid> {
-        validate::positive("stops.zone_rad", self.zone_rad)?;
         validate::in_range(
             "stops.zone_rad",
             self.zone_rad,
-            0.0,
+            f32::MIN_POSITIVE,
             0.5 * (self.upper_rad - self.lower_rad),
         )?;
-        validate::non_negative("stops.stiffness_v_per_rad", self.stiffness_v_per_rad)?;
-        validate::non_negative("stops.damping_v_s_per_rad", self.damping_v_s_per_rad)?;
+        for v in [self.stiffness_v_per_rad, self.damping_v_s_per_rad] {
+            validate::non_negative("stops.stiffness_v_per_rad/damping_v_s_per_rad", v)?;
+        }
         Ok(())
     }
 
@@ -113,17 +113,18 @@ impl JointStops {
         if !self.enabled {
             return u;
         }
-        let inv_zone = 1.0 / self.zone_rad;
+        let (k, c_per_zone) = (self.stiffness_v_per_rad, self.damping_v_s_per_rad / self.zone_rad);
+        let (lo, hi) = (self.lower_rad + self.zone_rad, self.upper_rad - self.zone_rad);
         for i in 0..3 {
             let (th, w) = (theta_rad[i], theta_dot_rad_per_s[i]);
-            let d_up = th - (self.upper_rad - self.zone_rad);
-            let d_lo = (self.lower_rad + self.zone_rad) - th;
-            if d_up > 0.0 {
-                let v = -self.stiffness_v_per_rad * d_up - self.damping_v_s_per_rad * d_up * inv_zone * w;
-                u[i] = v.min(0.0);
-            } else if d_lo > 0.0 {
-                let v = self.stiffness_v_per_rad * d_lo - self.damping_v_s_per_rad * d_lo * inv_zone * w;
-                u[i] = v.max(0.0);
+            // −K d − C (d/w) θ̇ = −d (K + C θ̇/w) at the upper stop, clamped
+            // at zero (never towards the stop): d > 0 keeps the sign of the
+            // bracket. The lower stop mirrors it. Off the zones (nearly
+            // every tick) nothing but the two compares.
+            if th > hi {
+                u[i] = -(th - hi) * (k + c_per_zone * w).max(0.0);
+            } else if th < lo {
+                u[i] = (lo - th) * (k - c_per_zone * w).max(0.0);
             }
         }
         u
