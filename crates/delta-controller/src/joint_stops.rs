@@ -43,7 +43,7 @@
 //!   0.05, 0.1 and 0.15 rad, and 0.030 N with C = 0 at w = 0.1.
 //!
 //! Control tick: per leg two compares; in a zone two multiplies, two
-//! adds and a max; one division (C/w); no allocation.
+//! adds and a compare; one division (C/w); no allocation.
 
 use delta_core::control::ControlParams;
 use delta_core::dynamics::DeltaModel;
@@ -121,10 +121,17 @@ impl JointStops {
             // at zero (never towards the stop): d > 0 keeps the sign of the
             // bracket. The lower stop mirrors it. Off the zones (nearly
             // every tick) nothing but the two compares.
+            // Comparisons, not f32::max: ARMv7-M has no float max (a call).
             if th > hi {
-                u[i] = -(th - hi) * (k + c_per_zone * w).max(0.0);
+                let b = k + c_per_zone * w;
+                if b > 0.0 {
+                    u[i] = (hi - th) * b;
+                }
             } else if th < lo {
-                u[i] = (lo - th) * (k - c_per_zone * w).max(0.0);
+                let b = k - c_per_zone * w;
+                if b > 0.0 {
+                    u[i] = (lo - th) * b;
+                }
             }
         }
         u
