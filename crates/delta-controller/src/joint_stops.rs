@@ -34,8 +34,8 @@
 //!   is continuous where the zone begins: no step, no impact. At full depth
 //!   C is the scene's wall damping at the lower arm's radius, C_wall a_1²
 //!   (15.9 V·s/rad on the nominal device).
-//! * Both terms are one-sided: the zone never pulls a joint towards its
-//!   stop, and leaves it at the zone's edge.
+//! * One-sided: the zone never pulls a joint towards its stop, and its
+//!   spring pushes a joint back only as far as the zone's edge.
 //! * w = 0.1 rad (5.7°) costs 7 % of the 1.45 rad joint range at each end.
 //!   The circle scenario's joints stay within [0.81, 1.14] rad. Over the
 //!   50 devices the result does not hang on w: the largest calibrated
