@@ -133,7 +133,7 @@ fn walls_on_the_image_follow_the_in_process_runs(rate_hz: f64, bound_m: f64) {
 
 /// At 1 kHz. The pin-level drive (TIM1 at 4 200 steps against the duty's
 /// ±10 000) and the board's boot tare of the force sensor move the plant a
-/// little off the in-process run: at most 1.31 mm measured (Admittance,
+/// little off the in-process run: at most 1.34 mm measured (Admittance,
 /// Modal); 2 mm is the bound.
 #[test]
 fn walls_runs_on_the_board_image_follow_the_in_process_runs() {
