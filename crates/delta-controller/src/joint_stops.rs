@@ -42,8 +42,8 @@
 //!   impedance ripple is 0.025, 0.030, 0.029 and 0.025 N for w = 0.03,
 //!   0.05, 0.1 and 0.15 rad, and 0.030 N with C = 0 at w = 0.1.
 //!
-//! Control tick: per leg two compares; in a zone two multiplies, two
-//! adds and a compare; one division (C/w); no allocation.
+//! Control tick: per leg two compares; in a zone a division (C/w), two
+//! multiplies, two adds and a compare; no allocation.
 
 use delta_core::control::ControlParams;
 use delta_core::dynamics::DeltaModel;
@@ -113,22 +113,24 @@ impl JointStops {
         if !self.enabled {
             return u;
         }
-        let (k, c_per_zone) = (self.stiffness_v_per_rad, self.damping_v_s_per_rad / self.zone_rad);
+        let k = self.stiffness_v_per_rad;
+        // C/w, V·s/rad², computed in a zone only.
+        let c_per_zone = || self.damping_v_s_per_rad / self.zone_rad;
         let (lo, hi) = (self.lower_rad + self.zone_rad, self.upper_rad - self.zone_rad);
         for i in 0..3 {
-            let (th, w) = (theta_rad[i], theta_dot_rad_per_s[i]);
+            let (th, rate) = (theta_rad[i], theta_dot_rad_per_s[i]);
             // −K d − C (d/w) θ̇ = −d (K + C θ̇/w) at the upper stop, clamped
             // at zero (never towards the stop): d > 0 keeps the sign of the
             // bracket. The lower stop mirrors it. Off the zones (nearly
             // every tick) nothing but the two compares.
             // Comparisons, not f32::max: ARMv7-M has no float max (a call).
             if th > hi {
-                let b = k + c_per_zone * w;
+                let b = k + c_per_zone() * rate;
                 if b > 0.0 {
                     u[i] = (hi - th) * b;
                 }
             } else if th < lo {
-                let b = k - c_per_zone * w;
+                let b = k - c_per_zone() * rate;
                 if b > 0.0 {
                     u[i] = (lo - th) * b;
                 }

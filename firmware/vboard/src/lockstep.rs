@@ -45,7 +45,6 @@
 //! message when the board stopped.
 
 use std::io::{self, BufReader, BufWriter, Read, Write};
-use std::net::TcpListener;
 
 use delta_board_logic::interface::Interface;
 use delta_proto::{Actuation, SensorFrame};
@@ -53,9 +52,13 @@ use delta_sim::SimConfig;
 
 use crate::periph::{CORE_HZ, UART_CHAR_CYCLES};
 use crate::plant::{drive, PERIOD_CYCLES};
-use crate::serve::{host_hung_up, BOOT_PERIODS};
+use crate::serve::{accept_host, host_hung_up, BOOT_PERIODS};
 use crate::{Board, Injection, Stop};
 
+/// Where in the period the plant steps, in eighths of a period after the
+/// TIM7 overflow (see the module documentation): after the tick and the
+/// tasks it spawns, before the next tick.
+const PLANT_STEP_EIGHTHS: u64 = 7;
 /// RAM the decimation counter is looked for in (SRAM).
 const SRAM: (u32, usize) = (0x2000_0000, 128 << 10);
 /// Periods of the boot the counter is watched over, at least (and over
@@ -139,7 +142,7 @@ pub struct Lockstep {
     period_cycles: u64,
     /// Where in the period the plant is stepped (see the module docs),
     /// timer-clock cycles modulo the period.
-    sample_at: u64,
+    sample_at_cycles: u64,
     duty_full_scale: i16,
 }
 
@@ -167,9 +170,9 @@ impl Lockstep {
             .tick_period_cycles()
             .zip(p.tick_phase_cycles())
             .ok_or(LockstepError::NoTick)?;
-        let sample_at = (phase + period_cycles * 7 / 8) % period_cycles;
+        let sample_at_cycles = (phase + period_cycles * PLANT_STEP_EIGHTHS / 8) % period_cycles;
         let decimation = Interface::Uart.telemetry_decimation((CORE_HZ / period_cycles) as u32);
-        let first = next_sample(&mut board, period_cycles, sample_at);
+        let first = next_sample(&mut board, period_cycles, sample_at_cycles);
         board.run_until(first).map_err(LockstepError::Board)?;
         // The counter's words: below D at first, then +1 mod D every tick.
         let word = |b: &[u8], i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
@@ -179,7 +182,7 @@ impl Lockstep {
             .filter(|&i| word(&last, i) < decimation)
             .collect();
         for _ in 0..WATCH_PERIODS.max(2 * u64::from(decimation) + 1) {
-            let mid = next_sample(&mut board, period_cycles, sample_at);
+            let mid = next_sample(&mut board, period_cycles, sample_at_cycles);
             board.run_until(mid).map_err(LockstepError::Board)?;
             let now = board.peek_bytes(SRAM.0, SRAM.1);
             found.retain(|&i| word(&now, i) == (word(&last, i) + 1) % decimation);
@@ -197,7 +200,7 @@ impl Lockstep {
             decimator: SRAM.0 + found[0] as u32,
             decimation,
             period_cycles,
-            sample_at,
+            sample_at_cycles,
             duty_full_scale: SimConfig::default().spec.duty_full_scale,
         };
         me.board.set_hold(true);
@@ -252,7 +255,7 @@ impl Lockstep {
         let resets = self.board.resets;
         self.board.outputs_at_reset = None;
         self.board.set_hold(false);
-        let mid = next_sample(&mut self.board, self.period_cycles, self.sample_at);
+        let mid = next_sample(&mut self.board, self.period_cycles, self.sample_at_cycles);
         self.board.run_until(mid).map_err(LockstepError::Board)?;
         self.board.set_hold(true);
         let out = self.board.periph().outputs();
@@ -283,13 +286,14 @@ impl Lockstep {
     }
 }
 
-/// The core cycle of the next point `at` (< `period`) of a period of
-/// `period` cycles in the timers' time (the board's clocks not held).
-fn next_sample(board: &mut Board, period: u64, at: u64) -> u64 {
+/// The core cycle of the next point `at_cycles` (< `period_cycles`) of a
+/// period of `period_cycles` in the timers' time (the board's clocks not
+/// held).
+fn next_sample(board: &mut Board, period_cycles: u64, at_cycles: u64) -> u64 {
     let t = board.periph().timer_cycles();
-    let mut next = (t / period) * period + at;
+    let mut next = (t / period_cycles) * period_cycles + at_cycles;
     if next <= t {
-        next += period;
+        next += period_cycles;
     }
     board.cycles() + (next - t)
 }
@@ -341,12 +345,7 @@ fn step_reply(s: &Step) -> Vec<u8> {
 /// runs its session (see the module documentation) until it hangs up.
 /// Returns the steps run.
 pub fn serve(board: Board, port: u16, ready: impl FnOnce()) -> Result<u64, String> {
-    let listener =
-        TcpListener::bind(("127.0.0.1", port)).map_err(|e| format!("cannot listen on port {port}: {e}"))?;
-    ready();
-    let (stream, _) = listener
-        .accept()
-        .map_err(|e| format!("cannot accept the host on port {port}: {e}"))?;
+    let stream = accept_host(port, ready)?;
     let _ = stream.set_nodelay(true);
     let io_err = |e: io::Error| format!("the host's socket failed: {e}");
     let mut r = BufReader::new(stream.try_clone().map_err(io_err)?);

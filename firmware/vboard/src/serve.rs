@@ -71,13 +71,20 @@ pub fn serve(
 ) -> Result<ServeStats, String> {
     let mut lp = PlantLoop::new(board).map_err(|e| e.to_string())?;
     lp.run_free(BOOT_PERIODS).map_err(|e| e.to_string())?;
+    let stream = accept_host(port, ready)?;
+    session(&mut lp, stream, host_window)
+}
+
+/// Listens on 127.0.0.1:`port`, calls `ready` once it listens, and
+/// accepts one host (`--serve` and `--lockstep`).
+pub(crate) fn accept_host(port: u16, ready: impl FnOnce()) -> Result<TcpStream, String> {
     let listener =
         TcpListener::bind(("127.0.0.1", port)).map_err(|e| format!("cannot listen on port {port}: {e}"))?;
     ready();
     let (stream, _) = listener
         .accept()
         .map_err(|e| format!("cannot accept the host on port {port}: {e}"))?;
-    session(&mut lp, stream, host_window)
+    Ok(stream)
 }
 
 fn session(

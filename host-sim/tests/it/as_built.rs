@@ -14,32 +14,15 @@ fn tmp(name: &str) -> PathBuf {
 fn an_as_built_device_differs_from_the_model_and_summary_has_fault() {
     let out = tmp("run");
     let o = out.to_str().unwrap();
-    let nominal = json(&host_sim(&[
-        "--json",
-        "run",
-        "--strategy",
-        "impedance",
-        "--duration",
-        "0.4",
-        "--out",
-        o,
-    ]));
+    // The walls run of impedance, 0.4 s, with `first` before `run`.
+    let run = |first: &[&str]| {
+        let tail = ["run", "--strategy", "impedance", "--duration", "0.4", "--out", o];
+        json(&host_sim(&[&["--json"][..], first, &tail].concat()))
+    };
+    let nominal = run(&[]);
     assert!(nominal.get("fault").is_some(), "{nominal}");
     assert!(nominal["fault"].is_null());
-    let run_device_5 = || {
-        json(&host_sim(&[
-            "--json",
-            "--as-built",
-            "5",
-            "run",
-            "--strategy",
-            "impedance",
-            "--duration",
-            "0.4",
-            "--out",
-            o,
-        ]))
-    };
+    let run_device_5 = || run(&["--as-built", "5"]);
     let drawn = run_device_5();
     assert_ne!(nominal["max_penetration_m"], drawn["max_penetration_m"]);
     let again = run_device_5();
